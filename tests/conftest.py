@@ -1,0 +1,39 @@
+"""Shared fixtures: the sample lake's parameters, a CLI runner that runs as a user would."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from zenomission.params import Params, load_params
+
+ROOT = Path(__file__).resolve().parent.parent
+TEMPLATE = ROOT / "templates" / "laghetti_campo.yaml"
+DATA = Path(__file__).resolve().parent / "data"
+
+
+@pytest.fixture(scope="session")
+def lake() -> Params:
+    params = load_params(TEMPLATE).params
+    assert params is not None
+    return params
+
+
+def run_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    """Run ``python -m zenomission ARGS`` in a subprocess, as a user would, bounded in time."""
+    env = dict(os.environ)
+    env.pop("ZENOMISSION_DEBUG", None)
+    env["COLUMNS"] = "120"
+    return subprocess.run(
+        [sys.executable, "-m", "zenomission", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd or ROOT,
+        env=env,
+        timeout=120,
+        check=False,
+    )

@@ -1,0 +1,82 @@
+"""WorkArea: canonical order, the Local frame's non-negative coordinates, containment."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from strategies import convex_quads
+from zenomission.area import WorkArea, canonical_order, turn_sines
+from zenomission.geo import distance_m
+
+LAKE = (
+    (43.706144064520120, 10.476042510093047),
+    (43.706683743126035, 10.475253099163552),
+    (43.706108194470780, 10.474939590251552),
+    (43.705697317829156, 10.475719979341854),
+)
+
+
+def test_lake_is_already_canonical() -> None:
+    assert canonical_order(LAKE) == (0, 1, 2, 3)
+
+
+def test_any_permutation_of_the_lake_gives_the_same_canonical_vertices() -> None:
+    import itertools
+
+    for perm in itertools.permutations(range(4)):
+        typed = tuple(LAKE[i] for i in perm)
+        assert WorkArea.from_vertices(typed).vertices_ll_deg == LAKE
+
+
+def test_lake_grid_and_figures() -> None:
+    area = WorkArea.from_vertices(LAKE)
+    assert area.grid_shape == (67, 95)
+    assert 4900 < area.area_m2 < 5000
+    assert abs(sum(area.side_lengths_m) - area.perimeter_m) < 1e-6
+
+
+@given(convex_quads())
+@settings(max_examples=150, deadline=None)
+def test_canonical_order_is_ccw_from_the_easternmost(quad: tuple[tuple[float, float], ...]) -> None:
+    area = WorkArea.from_vertices(quad)
+    ned = np.array([area.frame.local2ned(*p) for p in area.vertices_local_m])
+    assert np.all(turn_sines(ned) > 0), "canonical order must be counter-clockwise"
+    assert int(np.argmax(ned[:, 1])) == 0, "WP0 must be the easternmost"
+
+
+@given(convex_quads(), st.lists(st.floats(0, 1), min_size=4, max_size=4))
+@settings(max_examples=150, deadline=None)
+def test_every_point_of_the_area_has_non_negative_local_coordinates(
+    quad: tuple[tuple[float, float], ...], weights: list[float]
+) -> None:
+    area = WorkArea.from_vertices(quad)
+    v = area.vertices_local_m
+    assert np.all(v >= 0)
+    w = np.asarray(weights) + 1e-9
+    inside = (w[:, None] * v).sum(axis=0) / w.sum()
+    lat, lon = area.to_geodetic(inside)
+    back = area.to_local((lat, lon))
+    assert np.all(back >= 0)
+    assert distance_m((lat, lon), area.to_geodetic(back)) < 1e-3
+    rows, cols = area.grid_shape
+    r, c = area.cell_of(*back)
+    assert 0 <= r < rows and 0 <= c < cols
+
+
+@given(convex_quads())
+@settings(max_examples=80, deadline=None)
+def test_vertices_round_trip_under_1mm(quad: tuple[tuple[float, float], ...]) -> None:
+    area = WorkArea.from_vertices(quad)
+    for ll, local in zip(area.vertices_ll_deg, area.vertices_local_m, strict=True):
+        assert distance_m(ll, area.to_geodetic(local)) < 1e-3
+
+
+def test_contains_and_signed_distance() -> None:
+    area = WorkArea.from_vertices(LAKE)
+    centre = area.vertices_local_m.mean(axis=0)
+    assert area.contains_local(*centre)
+    assert area.distance_to_border_m(*centre) > 10
+    assert not area.contains_local(-5.0, -5.0)
+    assert area.distance_to_border_m(-5.0, -5.0) < 0

@@ -1,0 +1,62 @@
+"""The ``zenomission`` command line: one module per command, shared options in ``options``.
+
+The core never imports click or rich; only this package does.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import click
+
+from zenomission import __version__
+from zenomission.cli import backup, plan, validate
+from zenomission.cli.console import err_console
+from zenomission.errors import ZenoError
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.version_option(__version__, "--version", prog_name="zenomission")
+def cli() -> None:
+    """Plan, check and export pollutant-patch missions for small AUVs and USVs.
+
+    \b
+    On the sample lake:
+      zenomission validate templates/laghetti_campo.yaml
+      zenomission plan templates/laghetti_campo.yaml --start 43.70600,10.47500 -o plan.waypoints
+    """
+
+
+cli.add_command(validate.command)
+cli.add_command(plan.command)
+cli.add_command(backup.command)
+
+
+def main() -> None:
+    """Entry point: run the CLI; user errors exit 1 with one message, never a traceback."""
+    try:
+        cli.main(standalone_mode=False)
+    except click.exceptions.Abort:
+        err_console.print("aborted")
+        sys.exit(130)
+    except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)
+    except click.ClickException as exc:
+        exc.show()
+        sys.exit(exc.exit_code)
+    except ZenoError as exc:
+        err_console.print(f"[bold red]error:[/] {exc}", highlight=False)
+        sys.exit(1)
+    except KeyboardInterrupt:
+        sys.exit(130)
+    except Exception as exc:  # a bug: say so in one line, traceback only on request
+        if os.environ.get("ZENOMISSION_DEBUG"):
+            raise
+        err_console.print(
+            f"[bold red]internal error:[/] {type(exc).__name__}: {exc} "
+            "(this is a bug in zenomission; set ZENOMISSION_DEBUG=1 for the traceback)",
+            highlight=False,
+        )
+        sys.exit(1)
+    sys.exit(0)

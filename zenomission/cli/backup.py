@@ -1,0 +1,155 @@
+"""``zenomission backup``: the offline circumnavigation of a known patch."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import click
+from shapely.geometry import Polygon
+
+from zenomission.area import LatLon
+from zenomission.cli.console import console
+from zenomission.cli.options import load_or_exit, output_options, params_argument, start_option
+from zenomission.cli.plan import check_start, write_and_report
+from zenomission.errors import InputError
+from zenomission.fileio import read_text
+from zenomission.params import Params
+from zenomission.patterns.backup import backup, patch_from_circle, patch_from_ll
+
+
+class PatchCircle(click.ParamType):
+    """``LAT,LON,RADIUS_M``."""
+
+    name = "LAT,LON,RADIUS_M"
+
+    def convert(
+        self, value: object, param: click.Parameter | None, ctx: click.Context | None
+    ) -> tuple[float, float, float]:
+        if isinstance(value, tuple):
+            return value
+        try:
+            lat, lon, radius = (float(x) for x in str(value).replace(" ", "").split(","))
+        except ValueError:
+            self.fail(f"{value!r} is not LAT,LON,RADIUS_M (e.g. 43.70615,10.47549,8)", param, ctx)
+        if not -90 <= lat <= 90 or not -180 <= lon <= 180 or not radius > 0:
+            self.fail(
+                f"{value!r}: latitude in [-90, 90], longitude in [-180, 180], radius > 0 m",
+                param,
+                ctx,
+            )
+        return (lat, lon, radius)
+
+
+def read_patch_geojson(path: str) -> list[LatLon]:
+    """The exterior ring (lat, lon deg) of the one Polygon in a GeoJSON file.
+
+    Accepts a Polygon geometry, a Feature with one, or a FeatureCollection with exactly
+    one Polygon feature. GeoJSON coordinates are [lon, lat].
+    """
+    text = read_text(path)
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}:{exc.lineno}: not valid JSON ({exc.msg})") from None
+    polygons: list[Any] = []
+
+    def collect(obj: object) -> None:
+        if not isinstance(obj, dict):
+            return
+        kind = obj.get("type")
+        if kind == "Polygon":
+            polygons.append(obj.get("coordinates"))
+        elif kind == "Feature":
+            collect(obj.get("geometry"))
+        elif kind == "FeatureCollection":
+            for feat in obj.get("features") or []:
+                collect(feat)
+
+    collect(doc)
+    if len(polygons) != 1:
+        raise InputError(
+            f"{path}: holds {len(polygons)} Polygon(s); expected exactly one patch polygon"
+        )
+    coords = polygons[0]
+    try:
+        ring = [(float(p[1]), float(p[0])) for p in coords[0]]
+    except (TypeError, ValueError, IndexError):
+        raise InputError(
+            f"{path}: the polygon's coordinates are not [[lon, lat], ...] numbers"
+        ) from None
+    if len(ring) < 4 or any(not (-90 <= lat <= 90 and -180 <= lon <= 180) for lat, lon in ring):
+        raise InputError(
+            f"{path}: the polygon needs at least 3 distinct [lon, lat] points in range"
+        )
+    return ring
+
+
+def _patch(
+    params: Params, circle: tuple[float, float, float] | None, geojson: str | None
+) -> Polygon:
+    if circle is not None:
+        return patch_from_circle(params, (circle[0], circle[1]), circle[2])
+    assert geojson is not None
+    return patch_from_ll(params, read_patch_geojson(geojson))
+
+
+@click.command("backup")
+@params_argument
+@click.option(
+    "--patch",
+    "circle",
+    type=PatchCircle(),
+    default=None,
+    help="Known patch as a circle: LAT,LON,RADIUS_M.",
+)
+@click.option(
+    "--patch-geojson",
+    "geojson",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Known patch as a GeoJSON Polygon ([lon, lat]).",
+)
+@click.option(
+    "--margin",
+    "margin_m",
+    type=float,
+    required=True,
+    help="Distance (m) every leg keeps from the patch.",
+)
+@start_option
+@output_options
+def command(
+    params_file: str,
+    circle: tuple[float, float, float] | None,
+    geojson: str | None,
+    margin_m: float,
+    start: LatLon,
+    output: str,
+    fmt: str | None,
+    force: bool,
+) -> None:
+    """Build an offline circumnavigation around a known patch, then the way home.
+
+    The path goes once round the minimum rotated rectangle around the patch grown by
+    --margin, from its corner nearest --start, then returns to the recovery point
+    without coming closer than --margin to the patch, inside the work area shrunk by
+    border_clearance. If the rectangle does not fit, it flies the reachable side from
+    border to border and warns; if nothing can be flown it exits 1 with the reason.
+
+    \b
+    Examples:
+      zenomission backup templates/laghetti_campo.yaml --patch 43.70615,10.47549,8 \\
+          --margin 3 --start 43.70600,10.47500 -o backup.waypoints
+      zenomission backup templates/laghetti_campo.yaml --patch-geojson templates/patch.geojson \\
+          --margin 3 --start 43.70600,10.47500 -o backup.plan
+    """
+    if (circle is None) == (geojson is None):
+        raise click.UsageError(
+            "give exactly one of --patch LAT,LON,RADIUS_M or --patch-geojson FILE"
+        )
+    params = load_or_exit(params_file, allow_order=True)
+    mission = backup(params, start, _patch(params, circle, geojson), margin_m)
+    check_start(mission, start)
+    write_and_report(mission, params, output, fmt, force)
+    console.print(f"wrote {output}")

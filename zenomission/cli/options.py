@@ -1,0 +1,105 @@
+"""Options and arguments shared by the commands, and loading parameters for a command."""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Callable
+from typing import Any
+
+import click
+
+from zenomission.area import LatLon
+from zenomission.cli.console import print_problems
+from zenomission.export import FORMATS
+from zenomission.params import Params, load_params
+
+
+class LatLonType(click.ParamType):
+    """``LAT,LON`` in decimal degrees (lat first)."""
+
+    name = "LAT,LON"
+
+    def convert(
+        self, value: Any, param: click.Parameter | None, ctx: click.Context | None
+    ) -> LatLon:
+        if isinstance(value, tuple):
+            return value
+        parts = str(value).replace(" ", "").split(",")
+        try:
+            lat, lon = (float(x) for x in parts)
+        except ValueError:
+            self.fail(
+                f"{value!r} is not LAT,LON in decimal degrees (e.g. 43.70600,10.47500)", param, ctx
+            )
+        if (
+            not (math.isfinite(lat) and math.isfinite(lon))
+            or not -90 <= lat <= 90
+            or not -180 <= lon <= 180
+        ):
+            self.fail(
+                f"{value!r}: latitude must be in [-90, 90] and longitude in [-180, 180] (lat first)",
+                param,
+                ctx,
+            )
+        return (lat, lon)
+
+
+LATLON = LatLonType()
+
+params_argument = click.argument("params_file", metavar="PARAMS", type=click.Path(dir_okay=False))
+start_option = click.option(
+    "--start",
+    "start",
+    type=LATLON,
+    required=True,
+    help="Launch position of the vehicle, LAT,LON in degrees.",
+)
+output_option = click.option(
+    "-o",
+    "--output",
+    "output",
+    type=click.Path(dir_okay=False, writable=False),
+    required=True,
+    help="Output file; its extension picks the format unless --format is given.",
+)
+format_option = click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(sorted(FORMATS)),
+    default=None,
+    help="Output format: "
+    + "; ".join(f"{k} ({v.description})" for k, v in sorted(FORMATS.items()))
+    + ".",
+)
+force_option = click.option("--force", is_flag=True, help="Overwrite the output file if it exists.")
+
+
+def output_options(f: Callable[..., Any]) -> Callable[..., Any]:
+    """-o/--output, --format and --force together."""
+    return output_option(format_option(force_option(f)))
+
+
+def load_or_exit(path: str, allow_order: bool) -> Params:
+    """Load a parameter file for a command, printing every problem; exit 1 if unusable.
+
+    With ``allow_order`` a file whose vertices are out of canonical order is used in
+    canonical order, with a warning that says so.
+    """
+    result = load_params(path)
+    errors = result.errors(allow_order=allow_order)
+    print_problems(
+        result.problems, as_warning=result.warnings(allow_order=allow_order) if allow_order else ()
+    )
+    if (
+        allow_order
+        and result.params is not None
+        and any(p.code == "vertex-order" for p in result.problems)
+    ):
+        click.echo(
+            f"warning: {path}: planning with the vertices in canonical order (listed above)",
+            err=True,
+        )
+    if errors or result.params is None:
+        sys.exit(1)
+    return result.params

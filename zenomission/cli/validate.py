@@ -1,0 +1,93 @@
+"""``zenomission validate``: check a parameter file before deployment."""
+
+from __future__ import annotations
+
+import json
+import sys
+from typing import Any
+
+import click
+
+from zenomission.cli.console import console, duration_text, figures_table, print_problems
+from zenomission.cli.options import params_argument
+from zenomission.params import Params, load_params
+from zenomission.patterns import plan_exploration
+from zenomission.summary import area_figures, mission_figures
+
+
+def exploration_figures(params: Params) -> dict[str, Any]:
+    """Clessidra-rombo length (m) and duration (s) from each vertex: min and max."""
+    runs = [
+        mission_figures(plan_exploration("clessidra-rombo", params, v), params)
+        for v in params.vertices_ll_deg
+    ]
+    return {
+        "exploration_pattern": "clessidra-rombo",
+        "exploration_length_m": [
+            min(r["length_m"] for r in runs),
+            max(r["length_m"] for r in runs),
+        ],
+        "exploration_duration_s": [
+            min(r["duration_s"] for r in runs),
+            max(r["duration_s"] for r in runs),
+        ],
+        "speed_mps": params.speed_mps,
+    }
+
+
+@click.command("validate")
+@params_argument
+@click.option(
+    "--json", "as_json", is_flag=True, help="Print one JSON object (problems, warnings, figures)."
+)
+def command(params_file: str, as_json: bool) -> None:
+    """Check a parameter file: keys, values, and the work area's geometry and vertex order.
+
+    Exit status 0 when the file is usable (warnings allowed), 1 when it is not. Every
+    problem is one line FILE:LINE: KEY: what is wrong (what is expected). A file whose
+    vertices are out of canonical order (counter-clockwise, WP0 the easternmost) is an
+    error, with the corrected list ready to paste.
+
+    \b
+    Example:
+      zenomission validate templates/laghetti_campo.yaml
+      zenomission validate my_lake.yaml --json
+    """
+    result = load_params(params_file)
+    errors = result.errors()
+    figures: dict[str, Any] = {}
+    if result.params is not None and not errors:
+        figures = area_figures(result.params) | exploration_figures(result.params)
+    if as_json:
+        doc = {
+            "file": params_file,
+            "ok": not errors,
+            "problems": [p.as_dict() for p in errors],
+            "warnings": [p.as_dict() for p in result.warnings()],
+            "figures": figures,
+        }
+        click.echo(json.dumps(doc, indent=2))
+        sys.exit(1 if errors else 0)
+    print_problems(result.problems)
+    if errors:
+        click.echo(f"{params_file}: {len(errors)} problem(s); not usable", err=True)
+        sys.exit(1)
+    f = figures
+    lo, hi = f["exploration_length_m"]
+    tlo, thi = f["exploration_duration_s"]
+    rows = [
+        ("area", f"{f['area_m2']:.0f} m²"),
+        ("perimeter", f"{f['perimeter_m']:.1f} m"),
+        *[(f"side {k}", f"{v:.1f} m") for k, v in f["sides_m"].items()],
+        (
+            "grid",
+            f"{f['grid_rows']} rows x {f['grid_columns']} columns of {f['cell_m'][0]:g} x {f['cell_m'][1]:g} m",
+        ),
+        ("exploration (clessidra-rombo)", f"{lo:.0f}-{hi:.0f} m depending on the start vertex"),
+        ("duration", f"{duration_text(tlo)} - {duration_text(thi)} at {f['speed_mps']:g} m/s"),
+    ]
+    figures_table(f"{params_file}: OK", rows)
+    console.print(
+        f"{params_file}: usable"
+        + (f" ({len(result.warnings())} warning(s))" if result.warnings() else "")
+    )

@@ -1,0 +1,23 @@
+"""The small error hierarchy of zenomission.
+
+Every error a user can cause derives from :class:`ZenoError`; the CLI turns it into a
+message and exit status 1. Anything else escaping is a bug.
+"""
+
+from __future__ import annotations
+
+
+class ZenoError(Exception):
+    """Base of every error zenomission raises on purpose (bad input, refused action)."""
+
+
+class InputError(ZenoError):
+    """A file or value given by the user cannot be used; the message says why."""
+
+
+class OutputExistsError(ZenoError):
+    """An output file exists and overwriting it was not allowed (no ``--force``)."""
+
+
+class PlanningError(ZenoError):
+    """No mission can be built from the given inputs; the message says why."""

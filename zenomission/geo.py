@@ -1,0 +1,181 @@
+"""Frames: geodetic (WGS84 lat/lon) <-> NED at a geodetic origin <-> Local.
+
+Conventions, stated once for the whole package:
+
+* geodetic positions are ``(lat_deg, lon_deg)`` in that order (GeoJSON, which is
+  lon/lat, is handled only in :mod:`zenomission.export.geojson`);
+* NED is north, east, down in metres from a geodetic origin on the WGS84 ellipsoid,
+  computed with pyproj (ECEF then a topocentric rotation: exact, not flat-earth);
+* Local is the grid frame of the report: a NED frame rotated about the down axis by
+  ``alpha_rad`` and shifted so that its origin is a corner of the rectangle that
+  circumscribes the work area. ``a`` runs along the grid rows' index, ``b`` along the
+  columns' index, both in metres, ``b`` 90 deg clockwise from ``a`` seen from above.
+
+The report's flat-earth :func:`ll2ne` is kept for comparison only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from pyproj import Geod, Transformer
+
+WGS84_A_M = 6378137.0
+WGS84_F = 1 / 298.257223563
+GEOD = Geod(ellps="WGS84")
+
+FloatArray = NDArray[np.float64]
+
+
+@lru_cache(maxsize=64)
+def _topocentric(lat0_deg: float, lon0_deg: float, h0_m: float) -> Transformer:
+    """The pyproj pipeline geodetic (lat, lon, h) -> ENU at the given origin."""
+    pipeline = (
+        "+proj=pipeline "
+        "+step +proj=axisswap +order=2,1 "
+        "+step +proj=unitconvert +xy_in=deg +xy_out=rad "
+        "+step +proj=cart +ellps=WGS84 "
+        f"+step +proj=topocentric +ellps=WGS84 +lat_0={lat0_deg!r} +lon_0={lon0_deg!r} "
+        f"+h_0={h0_m!r}"
+    )
+    return Transformer.from_pipeline(pipeline)
+
+
+def geodetic2ned(
+    lat_deg: ArrayLike,
+    lon_deg: ArrayLike,
+    h_m: ArrayLike,
+    lat0_deg: float,
+    lon0_deg: float,
+    h0_m: float = 0.0,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Geodetic (deg, deg, m above the ellipsoid) -> NED (m) at the origin (deg, deg, m).
+
+    Exact on the WGS84 ellipsoid (pyproj). Accepts scalars or arrays; returns arrays.
+    """
+    lat, lon, h = np.broadcast_arrays(
+        np.asarray(lat_deg, dtype=float),
+        np.asarray(lon_deg, dtype=float),
+        np.asarray(h_m, dtype=float),
+    )
+    east, north, up = _topocentric(float(lat0_deg), float(lon0_deg), float(h0_m)).transform(
+        np.array(lat), np.array(lon), np.array(h)
+    )
+    return np.asarray(north), np.asarray(east), -np.asarray(up)
+
+
+def ned2geodetic(
+    n_m: ArrayLike,
+    e_m: ArrayLike,
+    d_m: ArrayLike,
+    lat0_deg: float,
+    lon0_deg: float,
+    h0_m: float = 0.0,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """NED (m) at the origin (deg, deg, m) -> geodetic (lat deg, lon deg in [-180, 180], h m)."""
+    e, n, u = np.broadcast_arrays(
+        np.asarray(e_m, dtype=float), np.asarray(n_m, dtype=float), -np.asarray(d_m, dtype=float)
+    )
+    lat, lon, h = _topocentric(float(lat0_deg), float(lon0_deg), float(h0_m)).transform(
+        np.array(e), np.array(n), np.array(u), direction="INVERSE"
+    )
+    lon = (np.asarray(lon) + 180.0) % 360.0 - 180.0
+    return np.asarray(lat), lon, np.asarray(h)
+
+
+def ll2ne(origin_ll_deg: tuple[float, float], point_ll_deg: tuple[float, float]) -> list[float]:
+    """The report's flat-earth lat/lon (deg) -> [north, east] (m) (its Listing 2.1), kept verbatim.
+
+    It uses the WGS84 meridian and prime-vertical radii at the origin's latitude.
+    Compared with :func:`geodetic2ned` it is off by 8.6 cm at 1 km from the origin at
+    the sample lake's latitude (43.7 deg), under 1 mm at the equator, 16 cm at 60 deg
+    and 51 cm at 80 deg (worst bearing; tests/test_geo.py measures it), which is why
+    zenomission does not use it.
+    """
+    lat0 = math.radians(origin_ll_deg[0])
+    lon0 = math.radians(origin_ll_deg[1])
+    lat = math.radians(point_ll_deg[0])
+    lon = math.radians(point_ll_deg[1])
+    dlat = lat - lat0
+    dlon = lon - lon0
+    e2 = 2 * WGS84_F - WGS84_F * WGS84_F
+    rn = WGS84_A_M / math.sqrt(1 - e2 * math.sin(lat0) * math.sin(lat0))
+    rm = rn * (1 - e2) / (1 - e2 * math.sin(lat0) * math.sin(lat0))
+    n = dlat / math.atan2(1, rm)
+    e = dlon / math.atan2(1, rn * math.cos(lat0))
+    return [n, e]
+
+
+def rotation_ned2local(alpha_rad: float) -> FloatArray:
+    """The report's 2x2 rotation C_ne2lo (Listing 2.2): [a, b] = C @ [n, e]."""
+    c, s = math.cos(alpha_rad), math.sin(alpha_rad)
+    return np.array([[c, s], [-s, c]])
+
+
+@dataclass(frozen=True)
+class LocalFrame:
+    """A Local grid frame: NED at ``origin_ll_deg`` rotated by ``alpha_rad``, then shifted.
+
+    ``offset_local_m`` is subtracted after the rotation, so that ``(a, b) =
+    C_ne2lo(alpha) @ (n, e) - offset``. :func:`zenomission.area.WorkArea` builds one in
+    which every point of the work area has ``a, b >= 0``.
+    """
+
+    origin_ll_deg: tuple[float, float]
+    alpha_rad: float
+    offset_local_m: tuple[float, float]
+
+    def ned2local(self, n_m: ArrayLike, e_m: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """NED north, east (m) -> Local a, b (m)."""
+        c, s = math.cos(self.alpha_rad), math.sin(self.alpha_rad)
+        n = np.asarray(n_m, dtype=float)
+        e = np.asarray(e_m, dtype=float)
+        return c * n + s * e - self.offset_local_m[0], -s * n + c * e - self.offset_local_m[1]
+
+    def local2ned(self, a_m: ArrayLike, b_m: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Local a, b (m) -> NED north, east (m)."""
+        c, s = math.cos(self.alpha_rad), math.sin(self.alpha_rad)
+        a = np.asarray(a_m, dtype=float) + self.offset_local_m[0]
+        b = np.asarray(b_m, dtype=float) + self.offset_local_m[1]
+        return c * a - s * b, s * a + c * b
+
+    def geodetic2local(
+        self, lat_deg: ArrayLike, lon_deg: ArrayLike
+    ) -> tuple[FloatArray, FloatArray]:
+        """Geodetic lat, lon (deg, on the ellipsoid) -> Local a, b (m)."""
+        n, e, _ = geodetic2ned(lat_deg, lon_deg, 0.0, *self.origin_ll_deg)
+        return self.ned2local(n, e)
+
+    def local2geodetic(self, a_m: ArrayLike, b_m: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Local a, b (m) -> geodetic lat, lon (deg), on the ellipsoid surface.
+
+        The horizontal position is the one whose NED (n, e) is (a, b) mapped back, with
+        the point kept on the local tangent plane's vertical through it; the round trip
+        geodetic -> Local -> geodetic is exact to well under 1 mm within 1 km.
+        """
+        n, e = self.local2ned(a_m, b_m)
+        # A point on the ellipsoid at (n, e) sits slightly below the tangent plane: find
+        # its down coordinate so that the inverse lands on h = 0 (one fixed-point step
+        # is enough at the scale of a work area, two make it exact to float precision).
+        d = np.zeros_like(np.asarray(n, dtype=float))
+        for _ in range(2):
+            lat, lon, h = ned2geodetic(n, e, d, *self.origin_ll_deg)
+            d = d + h
+        lat, lon, _ = ned2geodetic(n, e, d, *self.origin_ll_deg)
+        return lat, lon
+
+
+def distance_m(a_ll_deg: tuple[float, float], b_ll_deg: tuple[float, float]) -> float:
+    """Geodesic distance (m) on WGS84 between two (lat, lon) points in degrees."""
+    _, _, dist = GEOD.inv(a_ll_deg[1], a_ll_deg[0], b_ll_deg[1], b_ll_deg[0])
+    return float(dist)
+
+
+def bearing_deg(a_ll_deg: tuple[float, float], b_ll_deg: tuple[float, float]) -> float:
+    """Initial geodesic bearing (deg clockwise from north, in [0, 360)) from a to b."""
+    az, _, _ = GEOD.inv(a_ll_deg[1], a_ll_deg[0], b_ll_deg[1], b_ll_deg[0])
+    return float(az) % 360.0

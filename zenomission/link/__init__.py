@@ -1,0 +1,1 @@
+"""Links to vehicles. The only package that imports pymavlink."""

@@ -1,0 +1,690 @@
+"""Parameter files: schema, loading with line numbers, validation -> typed :class:`Params`.
+
+The format is the report's Listing 1.1 (Italian keys) plus optional keys. Loading never
+raises on bad content: :func:`load_params` returns every problem found, each with the
+file, line, key, what is wrong and what is expected, and the typed parameters when the
+file is usable. YAML is read with PyYAML's safe loader only; tags such as
+``!!python/object`` are reported, never constructed.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from zenomission.area import LatLon, WorkArea, _ned_at, canonical_order, turn_sines
+from zenomission.errors import InputError
+from zenomission.fileio import read_text
+
+#: Problem codes that ``plan`` and ``backup`` downgrade to warnings (they fix the order).
+ORDER_CODE = "vertex-order"
+
+#: The vehicle refuses a waypoint farther than this from the previous one (m).
+MAX_LEG_M = 1000.0
+#: Two vertices closer than this (m) are a typing error.
+MIN_VERTEX_SEPARATION_M = 1.0
+#: A vertex whose turn has |sin| below this is treated as collinear with its neighbours.
+MIN_TURN_SINE = 1e-3
+
+VERTEX_KEYS = ("WP0", "WP1", "WP2", "WP3")
+REQUIRED_KEYS = (
+    "Olocal",
+    "dimensioni_celle",
+    "r",
+    "size",
+    "frequency",
+    "std_perc",
+    "soglia",
+    "sogliaAvvicinamento",
+    *VERTEX_KEYS,
+)
+OPTIONAL_DEFAULTS: dict[str, Any] = {
+    "speed": 0.5,
+    "depth": 0.0,
+    "control_mode": "depth",
+    "altitude": 0.0,
+    "recovery": None,  # default: WP0 (canonical)
+    "border_clearance": 1.0,
+}
+CONTROL_MODES = ("depth", "altitude")
+KNOWN_KEYS = (*REQUIRED_KEYS, *OPTIONAL_DEFAULTS)
+
+_NUMBER_RE = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One finding about an input file. ``line`` is 1-based, 0 when not known."""
+
+    file: str
+    line: int
+    key: str
+    message: str
+    expected: str = ""
+    severity: str = "error"  # "error" or "warning"
+    code: str = ""
+    fix: str = ""  # text ready to paste, when there is one
+
+    def format(self, as_warning: bool | None = None) -> str:
+        """The one-line form ``FILE:LINE: KEY: what is wrong (what is expected)``.
+
+        Warnings (or any problem with ``as_warning``) read ``FILE:LINE: KEY: warning: ...``.
+        """
+        where = f"{self.file}:{self.line}" if self.line else self.file
+        warning = self.severity == "warning" if as_warning is None else as_warning
+        text = f"{where}: {self.key}: {'warning: ' if warning else ''}{self.message}"
+        if self.expected:
+            text += f" ({self.expected})"
+        return text
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        d: dict[str, Any] = {
+            "file": self.file,
+            "line": self.line,
+            "key": self.key,
+            "message": self.message,
+            "expected": self.expected,
+            "severity": self.severity,
+        }
+        if self.code:
+            d["code"] = self.code
+        if self.fix:
+            d["fix"] = self.fix
+        return d
+
+
+@dataclass(frozen=True)
+class Params:
+    """Typed, validated mission parameters. Vertices are in canonical order.
+
+    Units: metres, seconds, degrees; thresholds are fractions 0..1 of
+    pollutant x reliability. ``vertices_as_typed`` keeps the file's own order.
+    """
+
+    source: str
+    olocal_ned_m: tuple[float, float, float]
+    cell_m: tuple[float, float]
+    radius_m: float
+    window_cells: int
+    frequency_hz: float
+    std_perc: float
+    soglia: float
+    soglia_avvicinamento: float
+    vertices_ll_deg: tuple[LatLon, LatLon, LatLon, LatLon]
+    vertices_as_typed: tuple[LatLon, LatLon, LatLon, LatLon]
+    speed_mps: float = 0.5
+    depth_m: float = 0.0
+    control_mode: str = "depth"
+    altitude_m: float = 0.0
+    recovery_ll_deg: LatLon = (0.0, 0.0)
+    border_clearance_m: float = 1.0
+    area: WorkArea = field(init=False, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "area", WorkArea.from_vertices(self.vertices_ll_deg, self.cell_m))
+
+
+@dataclass(frozen=True)
+class LoadResult:
+    """What :func:`load_params` found: the parameters (None if unusable) and the problems."""
+
+    params: Params | None
+    problems: tuple[Problem, ...]
+
+    def errors(self, allow_order: bool = False) -> list[Problem]:
+        """Error-severity problems; with ``allow_order`` the vertex-order one is left out."""
+        return [
+            p
+            for p in self.problems
+            if p.severity == "error" and not (allow_order and p.code == ORDER_CODE)
+        ]
+
+    def warnings(self, allow_order: bool = False) -> list[Problem]:
+        """Warnings, plus the vertex-order problem as a warning with ``allow_order``."""
+        out = [p for p in self.problems if p.severity == "warning"]
+        if allow_order:
+            out += [p for p in self.problems if p.code == ORDER_CODE]
+        return out
+
+
+class _Collector:
+    def __init__(self, file: str) -> None:
+        self.file = file
+        self.problems: list[Problem] = []
+
+    def error(self, line: int, key: str, message: str, expected: str = "", **kw: str) -> None:
+        self.problems.append(Problem(self.file, line, key, message, expected, "error", **kw))
+
+    def warn(self, line: int, key: str, message: str, expected: str = "", **kw: str) -> None:
+        self.problems.append(Problem(self.file, line, key, message, expected, "warning", **kw))
+
+
+def _describe(value: Any) -> str:
+    if value is None:
+        return "nothing (null)"
+    if isinstance(value, bool):
+        return f"a boolean ({str(value).lower()})"
+    if isinstance(value, str):
+        shown = value if len(value) <= 40 else value[:37] + "..."
+        return f"the text {shown!r}"
+    if isinstance(value, list):
+        return f"a list of {len(value)}"
+    if isinstance(value, dict):
+        return "a mapping"
+    return f"{type(value).__name__} {value!r}"
+
+
+def _as_number(value: Any) -> float | None:
+    """A finite-or-not float from a YAML scalar, or None if it is not a number.
+
+    Text such as ``3e-3`` counts: YAML 1.1 (PyYAML) reads a float without a dot as text,
+    a surprise nobody typing a parameter file expects.
+    """
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, int | float):
+        return float(value)
+    if isinstance(value, str) and _NUMBER_RE.match(value.strip()):
+        return float(value.strip())
+    return None
+
+
+class _Reader:
+    """Typed access to the raw mapping, reporting every problem with its line."""
+
+    def __init__(self, raw: dict[str, Any], lines: dict[str, int], out: _Collector) -> None:
+        self.raw = raw
+        self.lines = lines
+        self.out = out
+
+    def line(self, key: str) -> int:
+        return self.lines.get(key, 0)
+
+    def has(self, key: str) -> bool:
+        return key in self.raw
+
+    def number(self, key: str, expected: str, default: float | None = None) -> float | None:
+        if key not in self.raw:
+            if default is None:
+                self.out.error(0, key, "missing", expected)
+            return default
+        value = _as_number(self.raw[key])
+        if value is None:
+            self.out.error(self.line(key), key, f"is {_describe(self.raw[key])}", expected)
+            return None
+        if not math.isfinite(value):
+            self.out.error(self.line(key), key, f"is {value} (not finite)", expected)
+            return None
+        return value
+
+    def numbers(
+        self, key: str, count: int, expected: str, default: Any = None
+    ) -> tuple[float, ...] | None:
+        if key not in self.raw:
+            if default is None:
+                self.out.error(0, key, "missing", expected)
+            return None
+        value = self.raw[key]
+        if not isinstance(value, list) or len(value) != count:
+            self.out.error(self.line(key), key, f"is {_describe(value)}", expected)
+            return None
+        out = []
+        for i, item in enumerate(value):
+            num = _as_number(item)
+            if num is None or not math.isfinite(num):
+                self.out.error(self.line(key), key, f"item {i + 1} is {_describe(item)}", expected)
+                return None
+            out.append(num)
+        return tuple(out)
+
+
+def _compose(text: str, out: _Collector) -> tuple[dict[str, Any], dict[str, int]] | None:
+    """Parse YAML safely into a mapping plus the 1-based line of each top-level key."""
+    loader = yaml.SafeLoader(text)
+    try:
+        try:
+            root = loader.get_single_node()
+        except yaml.MarkedYAMLError as exc:
+            mark = exc.problem_mark or exc.context_mark
+            line = mark.line + 1 if mark else 0
+            what = exc.problem or "is not valid YAML"
+            if exc.context and exc.context_mark and exc.context_mark.line + 1 != line:
+                what += f", {exc.context} that starts on line {exc.context_mark.line + 1}"
+            out.error(line, "(file)", f"YAML syntax error: {what}", "valid YAML, see templates/")
+            return None
+        except yaml.YAMLError as exc:
+            out.error(0, "(file)", f"YAML error: {exc}", "valid YAML, see templates/")
+            return None
+        if root is None:
+            out.error(
+                1,
+                "(file)",
+                "is empty",
+                "a mapping of parameters, see templates/laghetti_campo.yaml",
+            )
+            return None
+        if not isinstance(root, yaml.MappingNode):
+            kind = "a list" if isinstance(root, yaml.SequenceNode) else "a single value"
+            out.error(
+                root.start_mark.line + 1,
+                "(file)",
+                f"holds {kind}",
+                "a mapping of 'key: value' lines",
+            )
+            return None
+        raw: dict[str, Any] = {}
+        lines: dict[str, int] = {}
+        for key_node, value_node in root.value:
+            line = key_node.start_mark.line + 1
+            try:
+                key = loader.construct_object(key_node, deep=True)
+            except yaml.YAMLError as exc:
+                out.error(
+                    line, "(key)", f"cannot be read: {getattr(exc, 'problem', exc)}", "a plain name"
+                )
+                continue
+            if not isinstance(key, str):
+                key = str(key)
+            if key in raw:
+                out.error(line, key, f"appears twice (first on line {lines[key]})", "each key once")
+                continue
+            try:
+                raw[key] = loader.construct_object(value_node, deep=True)
+            except yaml.constructor.ConstructorError as exc:
+                found = re.search(r"tag '([^']+)'", str(exc.problem))
+                tag = (found.group(1) if found else str(value_node.tag)).replace("tag:yaml.org,2002:", "!!")
+                mark = exc.problem_mark
+                eline = mark.line + 1 if mark else line
+                message = f"tag {tag} is not allowed"
+                out.error(eline, key, message, "plain YAML values: numbers, text, lists")
+                raw[key] = _REFUSED
+            except (yaml.YAMLError, ValueError, RecursionError, OverflowError) as exc:
+                out.error(line, key, f"cannot be read: {exc}", "plain YAML values")
+                raw[key] = _REFUSED
+            lines[key] = line
+        return raw, lines
+    finally:
+        loader.dispose()
+
+
+_REFUSED = object()
+
+
+def load_params(path: str | Path) -> LoadResult:
+    """Load and validate a parameter file; never raises for bad content.
+
+    Returns a :class:`LoadResult` whose ``params`` is None when any error (other than the
+    vertex order, which is reported as code ``vertex-order``) was found.
+    """
+    file = str(path)
+    out = _Collector(file)
+    try:
+        text = read_text(path)
+    except InputError as exc:
+        msg = str(exc)
+        out.error(0, "(file)", msg.split(": ", 1)[-1], "a YAML parameter file")
+        return LoadResult(None, tuple(out.problems))
+    parsed = _compose(text, out)
+    if parsed is None:
+        return LoadResult(None, tuple(out.problems))
+    raw, lines = parsed
+    refused = {k for k, v in raw.items() if v is _REFUSED}
+    for k in refused:
+        del raw[k]
+    params = _validate(raw, lines, out, refused, file)
+    has_error = any(p.severity == "error" and p.code != ORDER_CODE for p in out.problems)
+    return LoadResult(None if has_error else params, tuple(out.problems))
+
+
+def _validate(
+    raw: dict[str, Any], lines: dict[str, int], out: _Collector, refused: set[str], file: str
+) -> Params | None:
+    rd = _Reader(raw, lines, out)
+
+    for key in raw:
+        if key in KNOWN_KEYS:
+            continue
+        m = re.fullmatch(r"[Ww][Pp](\d+)", key)
+        if m and int(m.group(1)) >= 4:
+            out.error(
+                rd.line(key),
+                key,
+                "is an extra vertex",
+                "exactly four vertices WP0..WP3: the clessidra-rombo is defined on a quadrilateral",
+            )
+            continue
+        guess = difflib.get_close_matches(key, KNOWN_KEYS, n=1, cutoff=0.6)
+        hint = f"did you mean '{guess[0]}'?" if guess else "known keys are listed in the README"
+        out.warn(rd.line(key), key, "unknown key, ignored", hint)
+
+    def present(key: str) -> bool:
+        return key not in refused
+
+    olocal = rd.numbers("Olocal", 3, "[north, east, down] in metres") if present("Olocal") else None
+    if olocal is not None and any(v != 0 for v in olocal):
+        out.warn(
+            rd.line("Olocal"),
+            "Olocal",
+            "is not used: zenomission puts the Local origin at the corner of the circumscribed rectangle",
+            "so that every point of the area has non-negative Local coordinates",
+        )
+    cells = (
+        rd.numbers("dimensioni_celle", 2, "[rows, columns] cell size in metres, e.g. [1, 1]")
+        if present("dimensioni_celle")
+        else None
+    )
+    if cells is not None and min(cells) <= 0:
+        out.error(
+            rd.line("dimensioni_celle"), "dimensioni_celle", f"is {list(cells)}", "both sizes > 0 m"
+        )
+        cells = None
+    radius = rd.number("r", "interpolation radius in metres, > 0") if present("r") else None
+    if radius is not None and radius <= 0:
+        out.error(rd.line("r"), "r", f"is {radius:g}", "> 0 m")
+        radius = None
+    size = (
+        rd.number("size", "an odd whole number of cells >= 3, e.g. 7") if present("size") else None
+    )
+    if size is not None and (size != int(size) or size < 3 or int(size) % 2 == 0):
+        out.error(
+            rd.line("size"), "size", f"is {size:g}", "an odd whole number of cells >= 3, e.g. 7"
+        )
+        size = None
+    freq = rd.number("frequency", "sensor rate in Hz, > 0") if present("frequency") else None
+    if freq is not None and freq <= 0:
+        out.error(rd.line("frequency"), "frequency", f"is {freq:g}", "> 0 Hz")
+        freq = None
+    std = (
+        rd.number("std_perc", "sensor noise as a fraction of full scale, >= 0")
+        if present("std_perc")
+        else None
+    )
+    if std is not None and std < 0:
+        out.error(rd.line("std_perc"), "std_perc", f"is {std:g}", ">= 0")
+        std = None
+    soglia = (
+        rd.number("soglia", "circumnavigation level, 0 < sogliaAvvicinamento < soglia <= 1")
+        if present("soglia")
+        else None
+    )
+    s_avv = (
+        rd.number("sogliaAvvicinamento", "approach level, 0 < sogliaAvvicinamento < soglia")
+        if present("sogliaAvvicinamento")
+        else None
+    )
+    if soglia is not None and not 0 < soglia <= 1:
+        out.error(
+            rd.line("soglia"),
+            "soglia",
+            f"is {soglia:g}",
+            "0 < soglia <= 1, a fraction, not a percentage",
+        )
+        soglia = None
+    if s_avv is not None and not 0 < s_avv < 1:
+        out.error(
+            rd.line("sogliaAvvicinamento"),
+            "sogliaAvvicinamento",
+            f"is {s_avv:g}",
+            "0 < sogliaAvvicinamento < soglia",
+        )
+        s_avv = None
+    if soglia is not None and s_avv is not None and not s_avv < soglia:
+        out.error(
+            rd.line("sogliaAvvicinamento"),
+            "sogliaAvvicinamento",
+            f"is {s_avv:g}, not below soglia {soglia:g}",
+            "0 < sogliaAvvicinamento < soglia <= 1",
+        )
+        s_avv = None
+
+    # Optional keys.
+    speed = rd.number("speed", "vehicle speed in m/s, > 0", OPTIONAL_DEFAULTS["speed"])
+    if speed is not None and speed <= 0:
+        out.error(rd.line("speed"), "speed", f"is {speed:g}", "> 0 m/s")
+        speed = None
+    elif speed is not None and speed > 3:
+        out.warn(
+            rd.line("speed"),
+            "speed",
+            f"is {speed:g} m/s, fast for a small vehicle",
+            "Zeno cruises at 0.5 m/s",
+        )
+    depth = rd.number("depth", "depth in metres, >= 0 (positive down)", OPTIONAL_DEFAULTS["depth"])
+    if depth is not None and depth < 0:
+        out.error(rd.line("depth"), "depth", f"is {depth:g}", ">= 0 m: depth is positive down")
+        depth = None
+    altitude = rd.number(
+        "altitude", "altitude above the bottom in metres, >= 0", OPTIONAL_DEFAULTS["altitude"]
+    )
+    if altitude is not None and altitude < 0:
+        out.error(rd.line("altitude"), "altitude", f"is {altitude:g}", ">= 0 m")
+        altitude = None
+    mode = raw.get("control_mode", OPTIONAL_DEFAULTS["control_mode"])
+    if mode not in CONTROL_MODES:
+        out.error(
+            rd.line("control_mode"),
+            "control_mode",
+            f"is {_describe(mode)}",
+            "one of: " + ", ".join(CONTROL_MODES),
+        )
+        mode = None
+    clearance = rd.number(
+        "border_clearance",
+        "metres kept from the border, >= 0",
+        OPTIONAL_DEFAULTS["border_clearance"],
+    )
+    if clearance is not None and clearance < 0:
+        out.error(rd.line("border_clearance"), "border_clearance", f"is {clearance:g}", ">= 0 m")
+        clearance = None
+
+    vertices = _read_vertices(rd, out, refused)
+    recovery: LatLon | None = None
+    if "recovery" in raw and "recovery" not in refused:
+        rec = _latlon(rd, "recovery")
+        recovery = rec
+    elif "recovery" in refused:
+        recovery = None
+
+    if vertices is None:
+        return None
+    area = WorkArea.from_vertices(vertices, (cells[0], cells[1]) if cells else (1.0, 1.0))
+    _check_area(rd, out, vertices, area, cells, clearance)
+    if recovery is not None:
+        a, b = area.to_local(recovery)
+        inside = area.distance_to_border_m(float(a), float(b))
+        if inside < -0.01:
+            out.error(
+                rd.line("recovery"),
+                "recovery",
+                f"is {-inside:.1f} m outside the work area",
+                "a point inside the area or on its border",
+            )
+            recovery = None
+    elif "recovery" not in raw:
+        recovery = area.vertices_ll_deg[0]
+
+    values = (
+        olocal,
+        cells,
+        radius,
+        size,
+        freq,
+        std,
+        soglia,
+        s_avv,
+        speed,
+        depth,
+        altitude,
+        mode,
+        clearance,
+        recovery,
+    )
+    if any(v is None for v in values) or any(
+        p.severity == "error" and p.code != ORDER_CODE for p in out.problems
+    ):
+        return None
+    assert olocal is not None and cells is not None and radius is not None and size is not None
+    assert freq is not None and std is not None and soglia is not None and s_avv is not None
+    assert speed is not None and depth is not None and altitude is not None and mode is not None
+    assert clearance is not None and recovery is not None
+    return Params(
+        source=file,
+        olocal_ned_m=(olocal[0], olocal[1], olocal[2]),
+        cell_m=(cells[0], cells[1]),
+        radius_m=radius,
+        window_cells=int(size),
+        frequency_hz=freq,
+        std_perc=std,
+        soglia=soglia,
+        soglia_avvicinamento=s_avv,
+        vertices_ll_deg=area.vertices_ll_deg,  # type: ignore[arg-type]
+        vertices_as_typed=vertices,
+        speed_mps=speed,
+        depth_m=depth,
+        control_mode=str(mode),
+        altitude_m=altitude,
+        recovery_ll_deg=recovery,
+        border_clearance_m=clearance,
+    )
+
+
+def _latlon(rd: _Reader, key: str) -> LatLon | None:
+    pair = rd.numbers(key, 2, "[lat, lon] in degrees")
+    if pair is None:
+        return None
+    lat, lon = pair
+    ok = True
+    if not -90 <= lat <= 90:
+        rd.out.error(
+            rd.line(key),
+            key,
+            f"latitude {lat:g} is out of range",
+            "[-90, 90] degrees; the order is [lat, lon]",
+        )
+        ok = False
+    if not -180 <= lon <= 180:
+        rd.out.error(
+            rd.line(key),
+            key,
+            f"longitude {lon:g} is out of range",
+            "[-180, 180] degrees; the order is [lat, lon]",
+        )
+        ok = False
+    return (lat, lon) if ok else None
+
+
+def _read_vertices(
+    rd: _Reader, out: _Collector, refused: set[str]
+) -> tuple[LatLon, LatLon, LatLon, LatLon] | None:
+    found: list[LatLon | None] = []
+    for key in VERTEX_KEYS:
+        if key in refused:
+            found.append(None)
+            continue
+        if not rd.has(key):
+            out.error(0, key, "missing", "four vertices WP0..WP3 as [lat, lon]")
+            found.append(None)
+            continue
+        found.append(_latlon(rd, key))
+    if any(v is None for v in found):
+        return None
+    return tuple(found)  # type: ignore[return-value]
+
+
+def format_vertices(vertices_ll_deg: tuple[LatLon, ...]) -> str:
+    """Vertices as parameter-file lines ``WPi: [lat, lon]`` ready to paste."""
+    return "\n".join(f"WP{i}: [{lat!r}, {lon!r}]" for i, (lat, lon) in enumerate(vertices_ll_deg))
+
+
+def _check_area(
+    rd: _Reader,
+    out: _Collector,
+    typed: tuple[LatLon, ...],
+    area: WorkArea,
+    cells: tuple[float, ...] | None,
+    clearance: float | None,
+) -> None:
+    line = rd.line("WP0")
+    keys = "WP0..WP3"
+    ne = _ned_at(typed, typed[0])
+    # Separation and the 1 km limit, on every pair.
+    for i in range(4):
+        for j in range(i + 1, 4):
+            d = float(np.hypot(*(ne[i] - ne[j])))
+            if d < MIN_VERTEX_SEPARATION_M:
+                out.error(
+                    rd.line(f"WP{j}"),
+                    f"WP{j}",
+                    f"is {d:.2f} m from WP{i}",
+                    f"vertices at least {MIN_VERTEX_SEPARATION_M:g} m apart",
+                )
+            elif d > MAX_LEG_M:
+                out.error(
+                    rd.line(f"WP{j}"),
+                    f"WP{j}",
+                    f"is {d:.0f} m from WP{i}",
+                    f"every vertex within {MAX_LEG_M:g} m of every other: the vehicle refuses longer legs",
+                )
+    if any(p.severity == "error" and p.key.startswith("WP") for p in out.problems):
+        return
+    order = canonical_order(typed)
+    canon_ne = ne[list(order)]
+    sines = turn_sines(canon_ne)
+    if np.any(sines < MIN_TURN_SINE):
+        k = int(np.argmin(sines))
+        which = f"WP{order[k]}"
+        if abs(sines[k]) < MIN_TURN_SINE:
+            why = f"{which} is in line with its neighbours"
+        else:
+            why = f"{which} lies inside the triangle of the other three"
+        out.error(
+            rd.line(which),
+            keys,
+            f"do not form a convex quadrilateral: {why}",
+            "four corners of a convex area",
+        )
+        return
+    area_m2 = area.area_m2
+    if area_m2 <= 0:
+        out.error(line, keys, "enclose no area", "a quadrilateral of positive area")
+        return
+    if tuple(order) != (0, 1, 2, 3):
+        typed_sines = turn_sines(ne)
+        if np.all(typed_sines < 0):
+            how = "they are clockwise"
+        elif np.all(typed_sines > 0):
+            how = "they are counter-clockwise but WP0 is not the easternmost vertex"
+        else:
+            how = "in the typed order the boundary crosses itself (the 2023 lake trial's mistake)"
+        out.error(
+            line,
+            keys,
+            f"are not in canonical order: {how}",
+            "counter-clockwise seen from above, WP0 the easternmost; corrected list below",
+            code=ORDER_CODE,
+            fix=format_vertices(area.vertices_ll_deg),
+        )
+    if clearance is not None and clearance > 0 and area.inner(clearance).is_empty:
+        out.error(
+            rd.line("border_clearance"),
+            "border_clearance",
+            f"{clearance:g} m leaves nothing of the area",
+            "a clearance smaller than half the area's width",
+        )
+    if cells is not None:
+        rows, cols = area.grid_shape
+        if rows * cols > 25_000_000:
+            out.error(
+                rd.line("dimensioni_celle"),
+                "dimensioni_celle",
+                f"gives a {rows} x {cols} grid",
+                "cells large enough for at most 25 million",
+            )
