@@ -59,7 +59,9 @@ def test_flat_earth_error_grows_with_latitude(lat0: float, lon0: float) -> None:
     st.floats(-600, 600),
 )
 @settings(max_examples=100, deadline=None)
-def test_local_round_trip_under_1mm(lat0: float, lon0: float, alpha: float, n: float, e: float) -> None:
+def test_local_round_trip_under_1mm(
+    lat0: float, lon0: float, alpha: float, n: float, e: float
+) -> None:
     frame = LocalFrame((lat0, lon0), alpha, (-50.0, 20.0))
     lat, lon, _ = ned2geodetic(n, e, 0.0, lat0, lon0)
     a, b = frame.geodetic2local(lat, lon)

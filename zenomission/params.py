@@ -300,7 +300,9 @@ def _compose(text: str, out: _Collector) -> tuple[dict[str, Any], dict[str, int]
                 raw[key] = loader.construct_object(value_node, deep=True)
             except yaml.constructor.ConstructorError as exc:
                 found = re.search(r"tag '([^']+)'", str(exc.problem))
-                tag = (found.group(1) if found else str(value_node.tag)).replace("tag:yaml.org,2002:", "!!")
+                tag = (found.group(1) if found else str(value_node.tag)).replace(
+                    "tag:yaml.org,2002:", "!!"
+                )
                 mark = exc.problem_mark
                 eline = mark.line + 1 if mark else line
                 message = f"tag {tag} is not allowed"

@@ -27,6 +27,7 @@ from zenomission.params import Params
 from zenomission.patterns.common import build_mission
 
 _EPS_M = 1e-6
+_QUAD_SEGS = 32
 
 
 def patch_from_circle(params: Params, center_ll_deg: LatLon, radius_m: float) -> Polygon:
@@ -34,7 +35,7 @@ def patch_from_circle(params: Params, center_ll_deg: LatLon, radius_m: float) ->
     if not radius_m > 0 or not math.isfinite(radius_m):
         raise PlanningError(f"patch radius {radius_m} m: must be a positive number of metres")
     c = params.area.to_local(center_ll_deg)
-    return Point(c).buffer(radius_m, quad_segs=32)
+    return Point(c).buffer(radius_m, quad_segs=_QUAD_SEGS)
 
 
 def patch_from_ll(params: Params, ring_ll_deg: Sequence[LatLon]) -> Polygon:
@@ -127,7 +128,9 @@ def backup(params: Params, start_ll_deg: LatLon, patch: Polygon, margin_m: float
         )
     if not patch.intersects(area.polygon.buffer(margin_m)):
         raise PlanningError("the patch is not in the work area (nor within --margin of it)")
-    grown = patch.buffer(margin_m, quad_segs=32)
+    # A buffer is a polygon inscribed in the true offset curve: grow it by the chord error
+    # so that its supporting lines (the rectangle's sides) keep the full margin.
+    grown = patch.buffer(margin_m / math.cos(math.pi / (4 * _QUAD_SEGS)), quad_segs=_QUAD_SEGS)
     rect = grown.minimum_rotated_rectangle
     free_tol = free.buffer(_EPS_M * 10)
     start = area.to_local(start_ll_deg)

@@ -1,0 +1,57 @@
+waypoint_list:
+- position:
+    latitude: 43.70612464367534
+    longitude: 10.475300213831218
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.7060123216594
+    longitude: 10.475524952782251
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70617535600942
+    longitude: 10.475679786328783
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70628767832658
+    longitude: 10.47545504705775
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70612464367534
+    longitude: 10.475300213831218
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.7060123216594
+    longitude: 10.475524952782251
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70614219488347
+    longitude: 10.47602715488236
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70614406452012
+    longitude: 10.476042510093047
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0

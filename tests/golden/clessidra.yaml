@@ -1,0 +1,64 @@
+waypoint_list:
+- position:
+    latitude: 43.70610819447078
+    longitude: 10.474939590251552
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70614406452012
+    longitude: 10.476042510093047
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.706683743126035
+    longitude: 10.475253099163552
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.705697317829156
+    longitude: 10.475719979341854
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.705902756819675
+    longitude: 10.475329786129294
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70592069129279
+    longitude: 10.475881244118625
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70641390451093
+    longitude: 10.475647806398882
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70639596891316
+    longitude: 10.47509634395766
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70614406452012
+    longitude: 10.476042510093047
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0

@@ -1,0 +1,148 @@
+waypoint_list:
+- position:
+    latitude: 43.70611373354888
+    longitude: 10.474955947730052
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.706102653758315
+    longitude: 10.474971236583173
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70586609425385
+    longitude: 10.475420542574284
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.706177582756894
+    longitude: 10.474990726935062
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70624143195359
+    longitude: 10.47502550621391
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70573078353139
+    longitude: 10.47573013457935
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.705789248582626
+    longitude: 10.475772343406959
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.706305281138995
+    longitude: 10.475060285566599
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.706369130313114
+    longitude: 10.475095064993127
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70584771361768
+    longitude: 10.47581455231662
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70590617863655
+    longitude: 10.475856761308307
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70643297947592
+    longitude: 10.475129844493466
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70649682862744
+    longitude: 10.475164624067645
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70596464363922
+    longitude: 10.475898970382048
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.7060231086257
+    longitude: 10.475941179537841
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70656067776766
+    longitude: 10.475199403715635
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.706624526896576
+    longitude: 10.475234183437493
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.706081573596
+    longitude: 10.475983388775688
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.7061400385501
+    longitude: 10.47602559809556
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70619688494256
+    longitude: 10.475947158383207
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
+- position:
+    latitude: 43.70614406452012
+    longitude: 10.476042510093047
+    depth: 0.0
+  speed: 0.5
+  control_mode: depth
+  altitude: 0.0
