@@ -74,6 +74,22 @@ def test_wpl_form_and_pymavlink_loads_it(lake: Params, tmp_path: Path) -> None:
             assert item.z == pytest.approx(-w.depth_m)
 
 
+def test_pymavlink_loads_every_reference_plan() -> None:
+    ref = Path(__file__).resolve().parent.parent / "plans"
+    files = sorted(ref.glob("*.waypoints")) + sorted(GOLDEN.glob("*.waypoints"))
+    assert len(files) >= 6
+    for path in files:
+        loader = mavwp.MAVWPLoader()
+        count = loader.load(str(path))
+        rows = path.read_text().splitlines()[1:]
+        assert count == len(rows)
+        for i, row in enumerate(rows):
+            fields = row.split("\t")
+            item = loader.wp(i)
+            assert item.x == pytest.approx(float(fields[8]), abs=1e-9)
+            assert item.y == pytest.approx(float(fields[9]), abs=1e-9)
+
+
 def test_depth_is_negative_altitude(lake: Params) -> None:
     from dataclasses import replace
 
