@@ -179,3 +179,45 @@ def bearing_deg(a_ll_deg: tuple[float, float], b_ll_deg: tuple[float, float]) ->
     """Initial geodesic bearing (deg clockwise from north, in [0, 360)) from a to b."""
     az, _, _ = GEOD.inv(a_ll_deg[1], a_ll_deg[0], b_ll_deg[1], b_ll_deg[0])
     return float(az) % 360.0
+
+
+#: Mean Earth radius (m), only used to put a surface point back on the ellipsoid in
+#: :meth:`FastFrame.ned2ll` (the sag below the tangent plane, d = r^2 / 2R).
+_MEAN_RADIUS_M = 6371008.8
+
+
+@dataclass(frozen=True)
+class FastFrame:
+    """Scalar float conversions for the simulation's inner loop (pyproj, no numpy arrays).
+
+    Same frames as :class:`LocalFrame`, about ten times faster per point than the
+    array functions; used for one position at a time at 10 Hz.
+    """
+
+    frame: LocalFrame
+
+    def ll2ned(self, lat_deg: float, lon_deg: float) -> tuple[float, float]:
+        """Geodetic (deg) -> NED north, east (m) on the ellipsoid surface."""
+        e, n, _ = _topocentric(*self.frame.origin_ll_deg, 0.0).transform(lat_deg, lon_deg, 0.0)
+        return n, e
+
+    def ned2ll(self, n_m: float, e_m: float) -> tuple[float, float]:
+        """NED north, east (m) of a surface point -> geodetic lat, lon (deg)."""
+        up = -(n_m * n_m + e_m * e_m) / (2 * _MEAN_RADIUS_M)
+        lat, lon, _ = _topocentric(*self.frame.origin_ll_deg, 0.0).transform(
+            e_m, n_m, up, direction="INVERSE"
+        )
+        return lat, (lon + 180.0) % 360.0 - 180.0
+
+    def ned2local(self, n_m: float, e_m: float) -> tuple[float, float]:
+        """NED (m) -> Local (m), floats."""
+        c, s = math.cos(self.frame.alpha_rad), math.sin(self.frame.alpha_rad)
+        off = self.frame.offset_local_m
+        return c * n_m + s * e_m - off[0], -s * n_m + c * e_m - off[1]
+
+    def local2ned(self, a_m: float, b_m: float) -> tuple[float, float]:
+        """Local (m) -> NED (m), floats."""
+        c, s = math.cos(self.frame.alpha_rad), math.sin(self.frame.alpha_rad)
+        a = a_m + self.frame.offset_local_m[0]
+        b = b_m + self.frame.offset_local_m[1]
+        return c * a - s * b, s * a + c * b

@@ -5,18 +5,44 @@ The core never imports click or rich; only this package does.
 
 from __future__ import annotations
 
+import importlib
 import os
 import sys
 
 import click
 
 from zenomission import __version__
-from zenomission.cli import backup, plan, validate
 from zenomission.cli.console import err_console
 from zenomission.errors import ZenoError
 
+#: command name -> module under zenomission.cli defining ``command``; imported on use so
+#: that each command loads only what it needs (startup time counts in simulation speed).
+COMMANDS = {
+    "validate": "validate",
+    "plan": "plan",
+    "backup": "backup",
+    "simulate": "simulate",
+}
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+
+class LazyGroup(click.Group):
+    """A group whose commands are imported when first used."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return list(COMMANDS)
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name not in COMMANDS:
+            return None
+        module = importlib.import_module(f"zenomission.cli.{COMMANDS[cmd_name]}")
+        command: click.Command = module.command
+        return command
+
+
+@click.group(
+    cls=LazyGroup,
+    context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100},
+)
 @click.version_option(__version__, "--version", prog_name="zenomission")
 def cli() -> None:
     """Plan, check and export pollutant-patch missions for small AUVs and USVs.
@@ -26,11 +52,6 @@ def cli() -> None:
       zenomission validate templates/laghetti_campo.yaml
       zenomission plan templates/laghetti_campo.yaml --start 43.70600,10.47500 -o plan.waypoints
     """
-
-
-cli.add_command(validate.command)
-cli.add_command(plan.command)
-cli.add_command(backup.command)
 
 
 def main() -> None:

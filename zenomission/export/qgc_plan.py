@@ -13,7 +13,6 @@ import math
 from typing import Any
 
 from zenomission.export.wpl import ACCEPT_RADIUS_M, altitude_of
-from zenomission.link import mavenums as mav
 from zenomission.mission import Mission
 
 
@@ -23,6 +22,8 @@ def _params(values: list[float]) -> list[float | None]:
 
 def render(mission: Mission) -> str:
     """The mission as QGroundControl ``.plan`` JSON text."""
+    from zenomission.link import mavenums as mav  # pymavlink is imported only here
+
     items: list[dict[str, Any]] = [
         {
             "autoContinue": True,

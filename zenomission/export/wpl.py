@@ -9,7 +9,6 @@ p2 = m/s); then one MAV_CMD_NAV_WAYPOINT per waypoint in frame 3 with altitude =
 
 from __future__ import annotations
 
-from zenomission.link import mavenums as mav
 from zenomission.mission import Mission
 
 HEADER = "QGC WPL 110"
@@ -45,6 +44,8 @@ def altitude_of(depth_m: float) -> float:
 
 def render(mission: Mission) -> str:
     """The mission as QGC WPL 110 text (lat/lon deg with 10 decimals, alt m)."""
+    from zenomission.link import mavenums as mav  # pymavlink is imported only here
+
     home_lat, home_lon = mission.home_ll_deg
     lines = [
         HEADER,

@@ -1,0 +1,9 @@
+# A patch touching the north-east border (side WP0-WP1).
+name: lake/border
+start: [43.70600, 10.47500]
+seed: 3
+patches:
+  - center: [43.70643, 10.47580]
+    peak: 100
+    sigma: [7.0, 7.0]
+    heading_deg: 0

@@ -1,0 +1,3 @@
+seed: 1
+patches: []
+drift: [0.1]

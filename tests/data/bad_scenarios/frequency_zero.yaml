@@ -1,0 +1,3 @@
+seed: 1
+patches: []
+sensor: {frequency: 0}

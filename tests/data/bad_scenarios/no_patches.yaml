@@ -1,0 +1,2 @@
+name: x
+seed: 1

@@ -1,0 +1,2 @@
+seed: 1
+patches: !!python/object/apply:os.system ["echo x"]

@@ -1,0 +1,3 @@
+seed: 1
+patches: []
+start: [43.7, 200]

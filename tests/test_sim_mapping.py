@@ -1,0 +1,78 @@
+"""Maps: only cells within r change, reliability is monotone, the weighted mean, the layout."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from zenomission.params import Params
+from zenomission.sim.mapping import Maps
+
+
+def _centres(maps: Maps) -> tuple[np.ndarray, np.ndarray]:
+    a = (np.arange(maps.rows) + 0.5) * maps.cell_a
+    b = (np.arange(maps.cols) + 0.5) * maps.cell_b
+    return np.meshgrid(a, b, indexing="ij")
+
+
+@given(
+    st.lists(
+        st.tuples(st.floats(-5, 75), st.floats(-5, 100), st.floats(0, 100)), min_size=1, max_size=30
+    )
+)
+@settings(max_examples=60, deadline=None)
+def test_only_cells_within_r_change_and_reliability_is_monotone(lake: Params, readings) -> None:  # type: ignore[no-untyped-def]
+    maps = Maps(lake.area, lake.radius_m)
+    aa, bb = _centres(maps)
+    for a, b, c in readings:
+        before_v = maps.virtual.copy()
+        before_r = maps.reliable.copy()
+        maps.update(a, b, c)
+        after_v, after_r = maps.virtual, maps.reliable
+        changed = (after_v != before_v) | (after_r != before_r)
+        near = np.hypot(aa - a, bb - b) <= lake.radius_m + 0.05 * 1.5  # rounding of the stencil
+        own = np.zeros_like(near)
+        i, j = int(np.floor(a)), int(np.floor(b))
+        if 0 <= i < maps.rows and 0 <= j < maps.cols:
+            own[i, j] = True
+        assert not np.any(changed & ~(near | own))
+        assert np.all(after_r >= before_r)
+        assert np.all((after_r >= 0) & (after_r <= 100))
+        measured = after_v >= 0
+        assert np.all(after_v[measured] <= 100)
+
+
+def test_weighted_mean_and_own_cell(lake: Params) -> None:
+    maps = Maps(lake.area, lake.radius_m)
+    maps.update(30.5, 40.5, 80.0)
+    maps.update(30.5, 40.5, 40.0)
+    assert maps.virtual[30, 40] == 60.0
+    assert maps.reliable[30, 40] == 100.0 and maps.flag[30, 40] == 100
+    assert maps.virtual[30, 45] == -1  # 4.5 m away: untouched
+    assert 0 < maps.reliable[30, 42] < 100
+    near, far = maps.reliable[30, 41], maps.reliable[30, 42]
+    assert near > far  # closer cells get more weight
+
+
+def test_flag_marks_outside_cells(lake: Params) -> None:
+    maps = Maps(lake.area, lake.radius_m)
+    assert maps.flag[0, 0] == -1  # a rectangle corner outside the quadrilateral
+    assert (maps.flag == 0).sum() > 4000
+
+
+def test_occupancy_grid_layout(lake: Params) -> None:
+    maps = Maps(lake.area, lake.radius_m)
+    maps.update(30.5, 40.5, 55.4)
+    data = maps.occupancy_grid("virtual")
+    assert len(data) == maps.rows * maps.cols
+    assert data[30 * maps.cols + 40] == 55 and data[0] == -1
+    assert all(-128 <= x <= 127 for x in maps.occupancy_grid("reliable"))
+    assert maps.occupancy_grid("flag")[30 * maps.cols + 40] == 100
+
+
+def test_update_cost_does_not_touch_the_whole_grid(lake: Params) -> None:
+    """Structural check: a reading changes a bounded number of cells, whatever the grid."""
+    maps = Maps(lake.area, lake.radius_m)
+    maps.update(30.2, 40.7, 50.0)
+    assert (maps.weight > 0).sum() <= (2 * lake.radius_m + 2) ** 2

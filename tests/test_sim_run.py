@@ -1,0 +1,143 @@
+"""Whole missions in closed loop: detection, determinism, silence, no patch, the CLI."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import pytest
+
+from conftest import DATA, ROOT, run_cli
+from zenomission.params import Params
+from zenomission.planning.seed import SeedTracker
+from zenomission.sim.run import simulate
+from zenomission.sim.scenario import load_scenario, require_scenario
+from zenomission.sim.score import summary
+
+SCENARIOS = ROOT / "templates" / "scenarios"
+
+
+def test_every_bundled_scenario_loads() -> None:
+    files = sorted(SCENARIOS.glob("*.yaml"))
+    assert len(files) >= 6
+    for path in files:
+        scen, problems = load_scenario(path)
+        assert scen is not None and not [p for p in problems if p.severity == "error"], path
+
+
+def test_seed_mission_detects_the_round_patch(lake: Params) -> None:
+    scen, _ = require_scenario(SCENARIOS / "round.yaml")
+    result = simulate(lake, scen, SeedTracker())
+    doc = summary(result)
+    assert doc["patch_found"] and 60 < doc["detection_t_s"] < 200
+    assert "circumnavigate" in doc["phase_durations_s"]
+    assert doc["finished"] and doc["score"]["final_distance_to_recovery_m"] <= 1.5
+    uploads = [e for _, e in result.event_list if e.startswith("upload")]
+    assert uploads[0] == "upload 9 waypoints"  # the exploration, uploaded once
+    assert sum(e == "upload 9 waypoints" for e in uploads) == 1
+
+
+def test_no_patch_explores_and_comes_home(lake: Params) -> None:
+    scen, _ = require_scenario(SCENARIOS / "none.yaml")
+    result = simulate(lake, scen, SeedTracker())
+    doc = summary(result)
+    assert not doc["patch_found"] and "no patch found" in doc["notes"]
+    assert doc["finished"] and doc["score"]["contour_coverage"] is None
+    # The clessidra-rombo on the lake is about 560 m from V2: 18.6 min plus turns.
+    assert 1100 < doc["duration_s"] < 1300
+
+
+def test_link_silence_is_logged_and_the_plan_held(lake: Params) -> None:
+    scen, _ = require_scenario(SCENARIOS / "none.yaml")
+    scen = dataclasses.replace(scen, nav_silence=((30.0, 5.0),))
+    result = simulate(lake, scen, SeedTracker())
+    events = [(t, e) for t, e in result.event_list if "silence" in e or "restored" in e]
+    assert len(events) == 2
+    (t_silent, silent), (t_back, back) = events
+    assert 32.0 <= t_silent <= 32.2 and "link silence" in silent
+    assert 35.0 <= t_back <= 35.2 and "resuming" in back
+    assert summary(result)["finished"]
+
+
+def test_same_seed_same_bytes_other_seed_other_bytes(tmp_path: Path) -> None:
+    logs = []
+    for name, seed in (("a", "7"), ("b", "7"), ("c", "8")):
+        log = tmp_path / f"{name}.jsonl"
+        proc = run_cli(
+            "simulate",
+            "templates/laghetti_campo.yaml",
+            "--scenario",
+            "templates/scenarios/silence.yaml",
+            "--seed",
+            seed,
+            "--log",
+            str(log),
+            "--max-time",
+            "300",
+        )
+        assert proc.returncode == 0, proc.stderr
+        logs.append(log.read_bytes())
+    assert logs[0] == logs[1]
+    assert logs[0] != logs[2]
+
+
+def test_simulate_cli_writes_log_summary_plot(tmp_path: Path) -> None:
+    log, summ, png = tmp_path / "run.jsonl", tmp_path / "run.json", tmp_path / "run.png"
+    proc = run_cli(
+        "simulate",
+        "templates/laghetti_campo.yaml",
+        "--scenario",
+        "templates/scenarios/round.yaml",
+        "--log",
+        str(log),
+        "--summary",
+        str(summ),
+        "--plot",
+        str(png),
+    )
+    assert proc.returncode == 0, proc.stderr
+    records = [json.loads(line) for line in log.read_text().splitlines()]
+    assert {"t", "lat", "lon", "depth", "yaw_deg", "state", "phase", "c", "wp"} <= set(records[0])
+    assert records[1]["t"] == pytest.approx(0.1)
+    assert any("event" in r and "upload" in r["event"] for r in records)
+    assert {r["state"] for r in records} >= {"READY", "RUNNING"}
+    doc = json.loads(summ.read_text())
+    for key in ("phase_durations_s", "path_length_m", "detection_t_s", "circumnavigation", "score"):
+        assert key in doc
+    for key in (
+        "contour_coverage",
+        "mean_distance_m",
+        "max_intrusion_m",
+        "time_outside_area_s",
+        "final_distance_to_recovery_m",
+    ):
+        assert key in doc["score"]
+    data = png.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+    again = run_cli(
+        "simulate",
+        "templates/laghetti_campo.yaml",
+        "--scenario",
+        "templates/scenarios/round.yaml",
+        "--log",
+        str(log),
+    )
+    assert again.returncode == 1 and "--force" in again.stderr
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in (DATA / "bad_scenarios").glob("*.yaml")))
+def test_bad_scenario_exit_1_with_the_key(name: str, tmp_path: Path) -> None:
+    path = f"tests/data/bad_scenarios/{name}"
+    proc = run_cli(
+        "simulate",
+        "templates/laghetti_campo.yaml",
+        "--scenario",
+        path,
+        "--log",
+        str(tmp_path / "x.jsonl"),
+    )
+    assert proc.returncode == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert any(line.startswith(path) for line in proc.stderr.splitlines()), proc.stderr
+    assert not (tmp_path / "x.jsonl").exists()

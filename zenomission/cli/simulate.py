@@ -1,0 +1,186 @@
+"""``zenomission simulate``: the closed loop on a scenario, deterministic and fast."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import click
+
+from zenomission.cli.console import (
+    console,
+    duration_text,
+    err_console,
+    figures_table,
+    print_problems,
+)
+from zenomission.cli.options import force_option, load_or_exit, params_argument
+from zenomission.errors import OutputExistsError
+from zenomission.fileio import write_atomic
+from zenomission.planning.trackers import DEFAULT_TRACKER, TRACKERS
+from zenomission.sim.scenario import load_scenario
+
+
+def check_outputs(paths: list[str | None], force: bool) -> None:
+    """Refuse before any work if an output exists (without --force) or its folder is missing."""
+    for p in paths:
+        if p is None:
+            continue
+        if Path(p).exists() and not force:
+            raise OutputExistsError(f"{p}: exists (use --force to overwrite it)")
+        if not Path(p).resolve().parent.is_dir():
+            raise OutputExistsError(f"{p}: folder {Path(p).parent} does not exist")
+
+
+@click.command("simulate")
+@params_argument
+@click.option(
+    "--scenario",
+    "scenario_file",
+    type=click.Path(dir_okay=False),
+    required=True,
+    help="Scenario file (templates/scenarios/).",
+)
+@click.option(
+    "--tracker",
+    type=click.Choice(sorted(TRACKERS)),
+    default=DEFAULT_TRACKER,
+    show_default=True,
+    help="Circumnavigation strategy.",
+)
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0),
+    default=None,
+    help="Seed for every random draw (default: the scenario's).",
+)
+@click.option(
+    "--log",
+    "log_file",
+    type=click.Path(dir_okay=False),
+    required=True,
+    help="JSON Lines log, one record per sensor sample.",
+)
+@click.option(
+    "--summary", "summary_file", type=click.Path(dir_okay=False), default=None, help="Summary JSON."
+)
+@click.option(
+    "--plot",
+    "plot_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Picture of the run (PNG).",
+)
+@click.option(
+    "--max-time",
+    "max_time_s",
+    type=click.FloatRange(min=1.0),
+    default=7200.0,
+    show_default=True,
+    help="Simulated seconds before giving up.",
+)
+@force_option
+def command(
+    params_file: str,
+    scenario_file: str,
+    tracker: str,
+    seed: int | None,
+    log_file: str,
+    summary_file: str | None,
+    plot_file: str | None,
+    max_time_s: float,
+    force: bool,
+) -> None:
+    """Run a whole mission in closed loop: explore, detect, go round, return.
+
+    The vehicle stub (mission-manager state machine, unicycle at the waypoints' speed,
+    20 deg/s turns) flies what the online planner uploads; the sensor samples the
+    scenario's field with seeded noise; the planner builds the maps from the readings.
+    The simulated clock never sleeps. Same inputs and seed give a byte-identical log.
+
+    \b
+    Example:
+      zenomission simulate templates/laghetti_campo.yaml \\
+          --scenario templates/scenarios/round.yaml --log run.jsonl --plot run.png
+    """
+    from zenomission.sim.run import simulate
+    from zenomission.sim.score import summary
+
+    check_outputs([log_file, summary_file, plot_file], force)
+    params = load_or_exit(params_file, allow_order=True)
+    scen, problems = load_scenario(scenario_file)
+    print_problems(problems)
+    if scen is None:
+        sys.exit(1)
+    progress = None
+    if err_console.is_terminal:
+        from rich.progress import BarColumn, Progress, TextColumn
+
+        bar = Progress(
+            TextColumn("simulating"),
+            BarColumn(),
+            TextColumn("{task.completed:.0f} s simulated"),
+            console=err_console,
+            transient=True,
+        )
+        task = bar.add_task("sim", total=max_time_s)
+        bar.start()
+
+        def progress(t: float) -> None:
+            bar.update(task, completed=t)
+
+    try:
+        result = simulate(
+            params, scen, TRACKERS[tracker](), seed=seed, max_time_s=max_time_s, progress=progress
+        )
+    finally:
+        if progress is not None:
+            bar.stop()
+    write_atomic(log_file, "\n".join(result.log_lines()) + "\n", force=force)
+    doc = summary(result)
+    if summary_file:
+        write_atomic(summary_file, json.dumps(doc, indent=2) + "\n", force=force)
+    if plot_file:
+        from zenomission.plot import run_png
+
+        write_atomic(plot_file, run_png(result), force=force)
+    sc = doc["score"]
+    circ = doc["circumnavigation"]
+    cov = sc.get("contour_coverage")
+    rows = [
+        ("scenario", f"{doc['scenario']} (seed {doc['seed']}), tracker {doc['tracker']}"),
+        (
+            "mission time",
+            duration_text(doc["duration_s"])
+            + (" (gave up: --max-time reached)" if doc["timed_out"] else ""),
+        ),
+        (
+            "phases",
+            ", ".join(f"{k} {duration_text(v)}" for k, v in doc["phase_durations_s"].items()),
+        ),
+        ("path length", f"{doc['path_length_m']:.0f} m"),
+        (
+            "patch",
+            f"detected at {duration_text(doc['detection_t_s'])}"
+            if doc["detection_t_s"] is not None
+            else "not found",
+        ),
+        (
+            "circumnavigation",
+            "completed" if circ["completed"] else ("not completed" if doc["patch_found"] else "-"),
+        ),
+        (
+            "contour coverage",
+            "-" if cov is None else f"{100 * cov:.0f} % of the true soglia contour within r",
+        ),
+        (
+            "mean distance to contour",
+            "-" if sc.get("mean_distance_m") is None else f"{sc['mean_distance_m']:.2f} m",
+        ),
+        ("max intrusion", f"{sc['max_intrusion_m']:.2f} m"),
+        ("time outside area", f"{sc['time_outside_area_s']:.0f} s"),
+        ("end, from recovery", f"{sc.get('final_distance_to_recovery_m', float('nan')):.1f} m"),
+    ]
+    figures_table("simulation", rows)
+    console.print(f"wrote {log_file}" + "".join(f", {p}" for p in (summary_file, plot_file) if p))

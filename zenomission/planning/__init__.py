@@ -1,0 +1,1 @@
+"""The online planner: phases, mission sequencing, trackers (one strategy per module)."""

@@ -1,0 +1,14 @@
+"""The tracker registry: ``--tracker`` choices come from here."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from zenomission.planning.planner import Tracker
+from zenomission.planning.seed import SeedTracker
+
+#: CLI name -> factory of a fresh tracker for one run.
+TRACKERS: dict[str, Callable[[], Tracker]] = {
+    "seed": SeedTracker,
+}
+DEFAULT_TRACKER = "seed"

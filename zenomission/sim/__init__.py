@@ -1,0 +1,1 @@
+"""The closed-loop simulator: patch field, sensor, maps, vehicle stub, simulated clock."""

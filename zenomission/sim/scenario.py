@@ -1,0 +1,309 @@
+"""Scenario files: the patches, the launch point, the seed, drift, sensor overrides, faults.
+
+Format (``templates/scenarios/*.yaml``)::
+
+    name: lake/round            # optional label
+    start: [43.70600, 10.47500] # launch position, lat/lon (default: the recovery point)
+    seed: 7                     # seeds every random draw of the run
+    patches:                    # concentration = min(100, sum of blobs), percent
+      - center: [43.70615, 10.47549]
+        peak: 100               # percent at the centre
+        sigma: [8.0, 5.0]       # metres along the major and the minor axis
+        heading_deg: 30         # major axis, degrees clockwise from north
+    drift: [0.0, 0.0]           # optional: metres/second north, east
+    sensor: {std_perc: 0.0026, frequency: 10}   # optional overrides
+    faults:                     # optional
+      nav_silence: [[300, 5]]   # [start s, duration s]: no navigation messages
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from zenomission.errors import InputError
+from zenomission.schema import (
+    Collector,
+    LatLon,
+    Problem,
+    Reader,
+    as_number,
+    describe,
+    read_latlon,
+    read_mapping,
+)
+
+KNOWN = ("name", "start", "seed", "patches", "drift", "sensor", "faults")
+
+
+@dataclass(frozen=True)
+class Blob:
+    """One Gaussian blob: centre (lat, lon deg), peak (percent), sigmas (m), heading (deg from north)."""
+
+    center_ll_deg: LatLon
+    peak_pct: float
+    sigma_m: tuple[float, float]
+    heading_deg: float = 0.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A simulated world. ``start_ll_deg`` None means the parameter file's recovery point."""
+
+    source: str
+    name: str
+    seed: int
+    patches: tuple[Blob, ...]
+    start_ll_deg: LatLon | None = None
+    drift_ne_mps: tuple[float, float] = (0.0, 0.0)
+    std_perc: float | None = None
+    frequency_hz: float | None = None
+    nav_silence: tuple[tuple[float, float], ...] = field(default=())
+
+
+def _number_in(
+    rd: Reader,
+    key: str,
+    value: Any,
+    what: str,
+    expected: str,
+    lo: float | None = None,
+    positive: bool = False,
+) -> float | None:
+    num = as_number(value)
+    if num is None or not math.isfinite(num):
+        rd.out.error(rd.line(key), key, f"{what} is {describe(value)}", expected)
+        return None
+    if (positive and num <= 0) or (lo is not None and num < lo):
+        rd.out.error(rd.line(key), key, f"{what} is {num:g}", expected)
+        return None
+    return num
+
+
+def _blob(rd: Reader, index: int, item: Any) -> Blob | None:
+    key = "patches"
+    where = f"patch {index + 1}"
+    if not isinstance(item, dict):
+        rd.out.error(
+            rd.line(key),
+            key,
+            f"{where} is {describe(item)}",
+            "a mapping with center, peak, sigma, heading_deg",
+        )
+        return None
+    unknown = set(item) - {"center", "peak", "sigma", "heading_deg"}
+    for k in sorted(map(str, unknown)):
+        rd.out.warn(
+            rd.line(key),
+            key,
+            f"{where}: unknown key {k!r}, ignored",
+            "center, peak, sigma, heading_deg",
+        )
+    label = f"patches[{index + 1}].center"
+    if "center" not in item:
+        rd.out.error(rd.line(key), label, "missing", "center: [lat, lon]")
+        return None
+    sub = Reader({label: item.get("center")}, {label: rd.line(key)}, rd.out)
+    center = read_latlon(sub, label)
+    if center is None:
+        return None
+    peak = _number_in(
+        rd, key, item.get("peak", 100), f"{where} peak", "a percentage in (0, 100]", positive=True
+    )
+    if peak is not None and peak > 100:
+        rd.out.error(rd.line(key), key, f"{where} peak is {peak:g}", "a percentage in (0, 100]")
+        peak = None
+    sigma = item.get("sigma")
+    if isinstance(sigma, int | float) and not isinstance(sigma, bool):
+        sigma = [sigma, sigma]
+    if not isinstance(sigma, list) or len(sigma) != 2:
+        rd.out.error(
+            rd.line(key),
+            key,
+            f"{where} sigma is {describe(sigma)}",
+            "[major, minor] in metres, both > 0",
+        )
+        return None
+    s1 = _number_in(
+        rd, key, sigma[0], f"{where} sigma", "[major, minor] in metres, both > 0", positive=True
+    )
+    s2 = _number_in(
+        rd, key, sigma[1], f"{where} sigma", "[major, minor] in metres, both > 0", positive=True
+    )
+    heading = _number_in(
+        rd,
+        key,
+        item.get("heading_deg", 0.0),
+        f"{where} heading_deg",
+        "degrees clockwise from north",
+    )
+    if peak is None or s1 is None or s2 is None or heading is None:
+        return None
+    return Blob(center, peak, (s1, s2), heading)
+
+
+def load_scenario(path: str | Path) -> tuple[Scenario | None, tuple[Problem, ...]]:
+    """Load and check a scenario file; never raises for bad content.
+
+    Returns the scenario (None if unusable) and every problem found, each naming the
+    file, line and key as parameter files do.
+    """
+    file = str(path)
+    out = Collector(file)
+    got = read_mapping(path, out)
+    if got is None:
+        return None, tuple(out.problems)
+    raw, lines, refused = got
+    rd = Reader(raw, lines, out)
+    for key in raw:
+        if key not in KNOWN:
+            guess = difflib.get_close_matches(key, KNOWN, n=1, cutoff=0.6)
+            out.warn(
+                rd.line(key),
+                key,
+                "unknown key, ignored",
+                f"did you mean '{guess[0]}'?" if guess else ", ".join(KNOWN),
+            )
+    name = raw.get("name", Path(file).stem)
+    if not isinstance(name, str | int | float) or isinstance(name, bool):
+        out.error(rd.line("name"), "name", f"is {describe(name)}", "a short label")
+        name = None
+    seed_raw = raw.get("seed", 0)
+    seed: int | None = None
+    if isinstance(seed_raw, int) and not isinstance(seed_raw, bool) and seed_raw >= 0:
+        seed = seed_raw
+    else:
+        out.error(rd.line("seed"), "seed", f"is {describe(seed_raw)}", "a whole number >= 0")
+    start = read_latlon(rd, "start") if "start" in raw else None
+    patches: list[Blob] = []
+    if "patches" not in raw and "patches" not in refused:
+        out.error(0, "patches", "missing", "a list of patches ([] for none)")
+    elif "patches" in raw:
+        items = raw["patches"]
+        if items is None:
+            items = []
+        if not isinstance(items, list):
+            out.error(
+                rd.line("patches"),
+                "patches",
+                f"is {describe(items)}",
+                "a list of patches ([] for none)",
+            )
+        else:
+            for i, item in enumerate(items):
+                blob = _blob(rd, i, item)
+                if blob is not None:
+                    patches.append(blob)
+    drift = (
+        rd.numbers("drift", 2, "[north, east] in metres/second", default=())
+        if "drift" in raw
+        else (0.0, 0.0)
+    )
+    std = freq = None
+    sensor = raw.get("sensor")
+    if sensor is not None:
+        if not isinstance(sensor, dict):
+            out.error(
+                rd.line("sensor"),
+                "sensor",
+                f"is {describe(sensor)}",
+                "{std_perc: ..., frequency: ...}",
+            )
+        else:
+            for k in sorted(set(map(str, sensor)) - {"std_perc", "frequency"}):
+                out.warn(
+                    rd.line("sensor"),
+                    "sensor",
+                    f"unknown key {k!r}, ignored",
+                    "std_perc, frequency",
+                )
+            if "std_perc" in sensor:
+                std = _number_in(
+                    rd,
+                    "sensor",
+                    sensor["std_perc"],
+                    "std_perc",
+                    ">= 0, a fraction of full scale",
+                    lo=0.0,
+                )
+            if "frequency" in sensor:
+                freq = _number_in(
+                    rd, "sensor", sensor["frequency"], "frequency", "> 0 Hz", positive=True
+                )
+    silence: list[tuple[float, float]] = []
+    faults = raw.get("faults")
+    if faults is not None:
+        if not isinstance(faults, dict):
+            out.error(
+                rd.line("faults"),
+                "faults",
+                f"is {describe(faults)}",
+                "{nav_silence: [[start_s, duration_s], ...]}",
+            )
+        else:
+            for k in sorted(set(map(str, faults)) - {"nav_silence"}):
+                out.warn(
+                    rd.line("faults"), "faults", f"unknown fault {k!r}, ignored", "nav_silence"
+                )
+            spans = faults.get("nav_silence") or []
+            if not isinstance(spans, list):
+                out.error(
+                    rd.line("faults"),
+                    "faults",
+                    "nav_silence is not a list",
+                    "[[start_s, duration_s], ...]",
+                )
+            else:
+                for span in spans:
+                    ok = isinstance(span, list) and len(span) == 2
+                    vals = (
+                        [
+                            _number_in(
+                                rd,
+                                "faults",
+                                v,
+                                "nav_silence",
+                                "[start_s >= 0, duration_s > 0]",
+                                lo=0.0,
+                            )
+                            for v in span
+                        ]
+                        if ok
+                        else [None]
+                    )
+                    if not ok:
+                        out.error(
+                            rd.line("faults"),
+                            "faults",
+                            f"nav_silence span is {describe(span)}",
+                            "[start_s, duration_s]",
+                        )
+                    elif None not in vals:
+                        silence.append((float(vals[0]), float(vals[1])))  # type: ignore[arg-type]
+    errors = [p for p in out.problems if p.severity == "error"]
+    if errors or name is None or seed is None or drift is None:
+        return None, tuple(out.problems)
+    scen = Scenario(
+        source=file,
+        name=str(name),
+        seed=seed,
+        patches=tuple(patches),
+        start_ll_deg=start,
+        drift_ne_mps=(float(drift[0]), float(drift[1])) if drift else (0.0, 0.0),
+        std_perc=std,
+        frequency_hz=freq,
+        nav_silence=tuple(silence),
+    )
+    return scen, tuple(out.problems)
+
+
+def require_scenario(path: str | Path) -> tuple[Scenario, tuple[Problem, ...]]:
+    """Load a scenario or raise :class:`InputError` carrying every problem line."""
+    scen, problems = load_scenario(path)
+    if scen is None:
+        lines = "\n".join(p.format() for p in problems if p.severity == "error")
+        raise InputError(lines or f"{path}: not a usable scenario")
+    return scen, problems

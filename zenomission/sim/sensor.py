@@ -1,0 +1,52 @@
+"""The fluorometer: the field sampled at the vehicle, as volts with noise, back to percent.
+
+The Cyclops-7 gives 0..5 V for 0..100 percent of full scale: a linear gain of
+``GAIN_V_PER_PCT`` = 0.05 V per percent. Noise is Gaussian with standard deviation
+``std_perc`` x full scale (volts), drawn from the run's seeded generator. The sensing
+side converts volts back to percent and clips to 0..100, as the report's sensor node did.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from dataclasses import field as dataclass_field
+
+import numpy as np
+
+from zenomission.sim.field import Field
+
+FULL_SCALE_V = 5.0
+GAIN_V_PER_PCT = FULL_SCALE_V / 100.0
+
+
+def volts2percent(volts: float) -> float:
+    """Sensor volts -> percent of full scale, clipped to 0..100."""
+    return min(100.0, max(0.0, volts / GAIN_V_PER_PCT))
+
+
+#: Noise is drawn this many values at a time (same stream for the same seed).
+_BLOCK = 4096
+
+
+@dataclass
+class Sensor:
+    """Samples ``field`` with noise ``std_perc`` (fraction of full scale) at ``frequency_hz``."""
+
+    field: Field
+    std_perc: float
+    frequency_hz: float
+    rng: np.random.Generator
+    _noise: list[float] = dataclass_field(default_factory=list, repr=False)
+
+    def read_volts(self, n_m: float, e_m: float, t_s: float) -> float:
+        """Sensor output (V) at NED (m), time (s)."""
+        clean = GAIN_V_PER_PCT * self.field.value_at(n_m, e_m, t_s)
+        if self.std_perc > 0:
+            if not self._noise:
+                self._noise = self.rng.standard_normal(_BLOCK).tolist()[::-1]
+            clean += self._noise.pop() * self.std_perc * FULL_SCALE_V
+        return clean
+
+    def read_percent(self, n_m: float, e_m: float, t_s: float) -> float:
+        """Reading (percent of full scale, 0..100) at NED (m), time (s)."""
+        return volts2percent(self.read_volts(n_m, e_m, t_s))

@@ -1,0 +1,196 @@
+"""The vehicle stub: the mission manager's state machine and a unicycle that flies waypoints.
+
+Mission manager (the report's, exactly)::
+
+    IDLE -upload-> READY -start-> RUNNING -pause-> PAUSED -delete-> IDLE
+    RUNNING -> COMPLETED after the last waypoint;  COMPLETED -delete-> IDLE
+    PAUSED -start-> RUNNING (resumes at the same waypoint)
+
+Any other command in a state raises :class:`CommandRefused` (and the refusal is logged
+by whoever catches it); nothing is silently accepted.
+
+Motion: a unicycle in NED metres. The heading turns towards the active waypoint at a
+rate ``k_heading * error`` bounded by ``max_turn_rate_dps`` (Zeno turns on the spot
+slowly: 20 deg/s); the speed target is the waypoint's speed times ``max(0, cos(error))``
+(so the vehicle turns on the spot when the waypoint is behind it) and the speed follows
+it with acceleration bounded by ``max_accel_mps2``. A waypoint is reached within
+``accept_radius_m`` (1 m). Depth follows the waypoint's depth at ``vertical_speed_mps``.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from zenomission.errors import ZenoError
+from zenomission.mission import Waypoint
+
+
+class State(enum.Enum):
+    """Mission-manager states, with the names the vehicle publishes."""
+
+    IDLE = "IDLE"
+    READY = "READY"
+    RUNNING = "RUNNING"
+    PAUSED = "PAUSED"
+    COMPLETED = "COMPLETED"
+
+
+class CommandRefused(ZenoError):
+    """A mission-manager command that is not legal in the current state."""
+
+    def __init__(self, command: str, state: State) -> None:
+        super().__init__(f"{command} refused in state {state.value}")
+        self.command = command
+        self.state = state
+
+
+#: command -> {state it is legal in: state it leads to}
+TRANSITIONS: dict[str, dict[State, State]] = {
+    "upload": {State.IDLE: State.READY},
+    "start": {State.READY: State.RUNNING, State.PAUSED: State.RUNNING},
+    "pause": {State.RUNNING: State.PAUSED},
+    "delete": {State.PAUSED: State.IDLE, State.COMPLETED: State.IDLE},
+}
+
+
+@dataclass(frozen=True)
+class VehicleModel:
+    """Motion limits of the stub (defaults: Zeno on the surface)."""
+
+    max_turn_rate_dps: float = 20.0
+    k_heading: float = 1.5  # 1/s: turn-rate command per radian of heading error
+    max_accel_mps2: float = 0.25
+    accept_radius_m: float = 1.0
+    vertical_speed_mps: float = 0.2
+
+
+class NavStatus(NamedTuple):
+    """What the vehicle reports at 10 Hz: time (s), lat, lon (deg), depth (m), yaw (rad from
+    north, as the report's NavStatus), speed (m/s), and the mission manager's state.
+
+    A NamedTuple rather than a frozen dataclass: one is built per navigation message.
+    """
+
+    t_s: float
+    lat_deg: float
+    lon_deg: float
+    depth_m: float
+    yaw_rad: float
+    speed_mps: float
+    state: str
+    wp_index: int
+    #: NED north, east (m) at the work area's origin, when the sender knows them (the
+    #: in-process stub does; a MAVLink vehicle does not): saves a conversion per message.
+    ned_m: tuple[float, float] | None = None
+
+
+def wrap_pi(angle_rad: float) -> float:
+    """Angle wrapped to [-pi, pi)."""
+    return (angle_rad + math.pi) % (2 * math.pi) - math.pi
+
+
+class Vehicle:
+    """The stub: mission manager + unicycle in NED metres at the work area's origin.
+
+    Waypoints arrive as :class:`Waypoint` (lat, lon) and are converted once, at upload,
+    with ``to_ned``. ``on_reached(index)`` is called when a waypoint is reached.
+    """
+
+    def __init__(
+        self,
+        to_ned: Callable[[float, float], tuple[float, float]],
+        n_m: float,
+        e_m: float,
+        yaw_rad: float = 0.0,
+        model: VehicleModel | None = None,
+    ) -> None:
+        self.to_ned = to_ned
+        self.model = model or VehicleModel()
+        self._rmax = math.radians(self.model.max_turn_rate_dps)
+        self.n, self.e, self.yaw, self.speed, self.depth = n_m, e_m, yaw_rad, 0.0, 0.0
+        self.state = State.IDLE
+        self.state_name = self.state.value
+        self.mission: list[tuple[float, float, Waypoint]] = []
+        self.index = 0
+        self.on_reached: Callable[[int], None] | None = None
+        self.on_state: Callable[[State, State], None] | None = None
+
+    # --- the mission manager ------------------------------------------------------
+    def _go(self, command: str) -> None:
+        legal = TRANSITIONS[command]
+        if self.state not in legal:
+            raise CommandRefused(command, self.state)
+        old, self.state = self.state, legal[self.state]
+        self.state_name = self.state.value
+        if self.on_state:
+            self.on_state(old, self.state)
+
+    def upload(self, waypoints: Sequence[Waypoint]) -> None:
+        """IDLE -> READY with a new mission (refused if empty or in another state)."""
+        if not waypoints:
+            raise CommandRefused("upload of an empty mission", self.state)
+        if self.state is not State.IDLE:
+            raise CommandRefused("upload", self.state)
+        self.mission = [(*self.to_ned(w.lat_deg, w.lon_deg), w) for w in waypoints]
+        self.index = 0
+        self._go("upload")
+
+    def start(self) -> None:
+        """READY -> RUNNING, or PAUSED -> RUNNING (resume)."""
+        self._go("start")
+
+    def pause(self) -> None:
+        """RUNNING -> PAUSED: hold position."""
+        self._go("pause")
+
+    def delete(self) -> None:
+        """PAUSED or COMPLETED -> IDLE: drop the mission."""
+        self._go("delete")
+        self.mission = []
+        self.index = 0
+
+    # --- motion ---------------------------------------------------------------------
+    def advance(self, dt_s: float) -> None:
+        """Integrate the motion over ``dt_s`` seconds (call with small steps, <= 0.1 s)."""
+        m = self.model
+        target_speed = 0.0
+        turn = 0.0
+        running = self.state is State.RUNNING and self.index < len(self.mission)
+        if running:
+            tn, te, wp = self.mission[self.index]
+            err = math.atan2(te - self.e, tn - self.n) - self.yaw
+            err = (err + math.pi) % (2 * math.pi) - math.pi
+            rmax = self._rmax
+            turn = m.k_heading * err
+            turn = rmax if turn > rmax else (-rmax if turn < -rmax else turn)
+            c = math.cos(err)
+            target_speed = wp.speed_mps * c if c > 0 else 0.0
+            dz = wp.depth_m - self.depth
+            if dz:
+                step = m.vertical_speed_mps * dt_s
+                self.depth += step if dz > step else (-step if dz < -step else dz)
+        dv = target_speed - self.speed
+        amax = m.max_accel_mps2 * dt_s
+        self.speed += amax if dv > amax else (-amax if dv < -amax else dv)
+        if turn:
+            self.yaw = (self.yaw + turn * dt_s + math.pi) % (2 * math.pi) - math.pi
+        if self.speed:
+            self.n += self.speed * math.cos(self.yaw) * dt_s
+            self.e += self.speed * math.sin(self.yaw) * dt_s
+        if running:
+            tn, te, _ = self.mission[self.index]
+            dn, de = tn - self.n, te - self.e
+            if dn * dn + de * de <= m.accept_radius_m * m.accept_radius_m:
+                reached = self.index
+                self.index += 1
+                if self.on_reached:
+                    self.on_reached(reached)
+                if self.index >= len(self.mission):
+                    old, self.state = self.state, State.COMPLETED
+                    self.state_name = self.state.value
+                    if self.on_state:
+                        self.on_state(old, self.state)
