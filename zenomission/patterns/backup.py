@@ -9,15 +9,13 @@ shrunk by ``border_clearance``.
 
 from __future__ import annotations
 
-import heapq
 import math
 from collections.abc import Sequence
 
 import numpy as np
 import shapely
 from shapely.geometry import LineString, Point, Polygon
-from shapely.geometry.base import BaseGeometry
-from shapely.ops import linemerge, nearest_points
+from shapely.ops import linemerge
 
 from zenomission.area import LatLon
 from zenomission.errors import PlanningError
@@ -25,6 +23,7 @@ from zenomission.geo import FloatArray
 from zenomission.mission import Mission
 from zenomission.params import Params
 from zenomission.patterns.common import build_mission
+from zenomission.route import Router, into
 
 _EPS_M = 1e-6
 _QUAD_SEGS = 32
@@ -48,66 +47,6 @@ def patch_from_ll(params: Params, ring_ll_deg: Sequence[LatLon]) -> Polygon:
     if not isinstance(poly, Polygon) or poly.area <= 0:
         raise PlanningError("the patch polygon encloses no area")
     return poly
-
-
-class _Router:
-    """Shortest paths inside ``free`` that keep ``margin_m`` from ``patch`` (visibility graph)."""
-
-    def __init__(
-        self, free: Polygon, patch: Polygon, margin_m: float, extra: Sequence[FloatArray]
-    ) -> None:
-        self.free = free
-        self.free_tol = free.buffer(_EPS_M * 10)
-        self.patch = patch
-        self.margin_m = margin_m
-        nodes = [np.asarray(c) for c in free.exterior.coords[:-1]]
-        nodes += [np.asarray(p) for p in extra if self.free_tol.covers(Point(p))]
-        self.nodes = nodes
-
-    def clear(self, a: FloatArray, b: FloatArray) -> bool:
-        """True if the straight leg a -> b stays inside and keeps the margin."""
-        seg: BaseGeometry = LineString([a, b]) if np.hypot(*(b - a)) > 1e-9 else Point(a)
-        return bool(self.free_tol.covers(seg) and seg.distance(self.patch) >= self.margin_m - 1e-6)
-
-    def route(self, a: FloatArray, b: FloatArray) -> list[FloatArray] | None:
-        """Points from a to b (both included), or None if no such path exists."""
-        if self.clear(a, b):
-            return [a, b]
-        pts = [a, b, *self.nodes]
-        n = len(pts)
-        dist = [math.inf] * n
-        prev = [-1] * n
-        dist[0] = 0.0
-        heap = [(0.0, 0)]
-        while heap:
-            d, i = heapq.heappop(heap)
-            if d > dist[i]:
-                continue
-            if i == 1:
-                break
-            for j in range(n):
-                if j == i:
-                    continue
-                step = float(np.hypot(*(pts[j] - pts[i])))
-                if d + step < dist[j] and self.clear(pts[i], pts[j]):
-                    dist[j] = d + step
-                    prev[j] = i
-                    heapq.heappush(heap, (dist[j], j))
-        if math.isinf(dist[1]):
-            return None
-        path = [1]
-        while path[-1] != 0:
-            path.append(prev[path[-1]])
-        return [pts[i] for i in reversed(path)]
-
-
-def _into(free: Polygon, p: FloatArray) -> FloatArray:
-    """The point of ``free`` nearest p (p itself if inside)."""
-    pt = Point(p)
-    if free.covers(pt):
-        return np.asarray(p, dtype=float)
-    q = nearest_points(free, pt)[0]
-    return np.array([q.x, q.y])
 
 
 def backup(params: Params, start_ll_deg: LatLon, patch: Polygon, margin_m: float) -> Mission:
@@ -171,8 +110,8 @@ def backup(params: Params, start_ll_deg: LatLon, patch: Polygon, margin_m: float
                 f"{len(lines) - 1} other reachable part(s) of the rectangle are not flown (cut off by the border)"
             )
 
-    router = _Router(free, patch, margin_m, corners)
-    approach = router.route(_into(free, start), loop[0])
+    router = Router(free, patch, margin_m, corners, round_patch=False)
+    approach = router.route(into(free, start), loop[0])
     points: list[FloatArray] = []
     labels: list[str] = []
     if approach is None:
@@ -185,7 +124,7 @@ def backup(params: Params, start_ll_deg: LatLon, patch: Polygon, margin_m: float
             labels.append(f"A{i + 1}")
     points += loop
     labels += names
-    home_entry = _into(free, recovery)
+    home_entry = into(free, recovery)
     back = router.route(loop[-1], home_entry)
     if back is None:
         raise PlanningError(

@@ -1,0 +1,91 @@
+"""Shortest paths among obstacles inside a polygon: a visibility graph on shapely geometry.
+
+Used by the offline backup pattern and by the planner's return, so that no leg comes
+closer than a margin to the (estimated) patch and none leaves the area.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from shapely.geometry import LineString, Point, Polygon
+from shapely.geometry.base import BaseGeometry
+from shapely.ops import nearest_points
+
+from zenomission.geo import FloatArray
+
+_EPS_M = 1e-6
+
+
+class Router:
+    """Shortest paths inside ``free`` that keep ``margin_m`` from ``patch`` (visibility graph).
+
+    Nodes are the corners of ``free``, the ``extra`` points that lie in it, and the
+    corners of the patch grown a little beyond the margin, with ``round_patch`` (so that
+    paths can go round it).
+    ``patch`` may be empty or several polygons.
+    """
+
+    def __init__(
+        self, free: Polygon, patch: BaseGeometry, margin_m: float, extra: Sequence[FloatArray] = (), round_patch: bool = True
+    ) -> None:
+        self.free = free
+        self.free_tol = free.buffer(_EPS_M * 10)
+        self.patch = patch
+        self.margin_m = margin_m
+        nodes = [np.asarray(c) for c in free.exterior.coords[:-1]]
+        ring_pts: list[FloatArray] = []
+        if round_patch and not patch.is_empty:
+            grown = patch.buffer(margin_m + 0.3, quad_segs=4).simplify(0.2)
+            for poly in getattr(grown, "geoms", [grown]):
+                ring_pts += [np.asarray(c) for c in poly.exterior.coords[:-1]]
+        nodes += [np.asarray(p) for p in (*extra, *ring_pts) if self.free_tol.covers(Point(p))]
+        self.nodes = nodes
+
+    def clear(self, a: FloatArray, b: FloatArray) -> bool:
+        """True if the straight leg a -> b stays inside and keeps the margin."""
+        seg: BaseGeometry = LineString([a, b]) if np.hypot(*(b - a)) > 1e-9 else Point(a)
+        return bool(self.free_tol.covers(seg) and seg.distance(self.patch) >= self.margin_m - 1e-6)
+
+    def route(self, a: FloatArray, b: FloatArray) -> list[FloatArray] | None:
+        """Points from a to b (both included), or None if no such path exists."""
+        if self.clear(a, b):
+            return [a, b]
+        pts = [a, b, *self.nodes]
+        n = len(pts)
+        dist = [math.inf] * n
+        prev = [-1] * n
+        dist[0] = 0.0
+        heap = [(0.0, 0)]
+        while heap:
+            d, i = heapq.heappop(heap)
+            if d > dist[i]:
+                continue
+            if i == 1:
+                break
+            for j in range(n):
+                if j == i:
+                    continue
+                step = float(np.hypot(*(pts[j] - pts[i])))
+                if d + step < dist[j] and self.clear(pts[i], pts[j]):
+                    dist[j] = d + step
+                    prev[j] = i
+                    heapq.heappush(heap, (dist[j], j))
+        if math.isinf(dist[1]):
+            return None
+        path = [1]
+        while path[-1] != 0:
+            path.append(prev[path[-1]])
+        return [pts[i] for i in reversed(path)]
+
+
+def into(free: Polygon, p: FloatArray) -> FloatArray:
+    """The point of ``free`` nearest p (p itself if inside)."""
+    pt = Point(p)
+    if free.covers(pt):
+        return np.asarray(p, dtype=float)
+    q = nearest_points(free, pt)[0]
+    return np.array([q.x, q.y])
