@@ -10,6 +10,7 @@ import pytest
 
 from conftest import DATA, ROOT, run_cli
 from zenomission.params import Params
+from zenomission.planning.robust import RobustTracker
 from zenomission.planning.seed import SeedTracker
 from zenomission.sim.run import simulate
 from zenomission.sim.scenario import load_scenario, require_scenario
@@ -28,14 +29,26 @@ def test_every_bundled_scenario_loads() -> None:
 
 def test_seed_mission_detects_the_round_patch(lake: Params) -> None:
     scen, _ = require_scenario(SCENARIOS / "round.yaml")
-    result = simulate(lake, scen, SeedTracker())
+    result = simulate(lake, scen, SeedTracker(), max_time_s=900)
     doc = summary(result)
     assert doc["patch_found"] and 60 < doc["detection_t_s"] < 200
     assert "circumnavigate" in doc["phase_durations_s"]
-    assert doc["finished"] and doc["score"]["final_distance_to_recovery_m"] <= 1.5
+    # The report's tracker creeps in sub-metre steps and loses the patch again and again:
+    # it does not close the loop on its own (the closing note says why).
+    assert any("patch lost" in e for _, e in result.event_list)
     uploads = [e for _, e in result.event_list if e.startswith("upload")]
     assert uploads[0] == "upload 9 waypoints"  # the exploration, uploaded once
     assert sum(e == "upload 9 waypoints" for e in uploads) == 1
+
+
+def test_robust_mission_goes_round_and_comes_home(lake: Params) -> None:
+    scen, _ = require_scenario(SCENARIOS / "round.yaml")
+    doc = summary(simulate(lake, scen, RobustTracker()))
+    assert doc["finished"] and doc["circumnavigation"]["completed"]
+    sc = doc["score"]
+    assert sc["contour_coverage"] >= 0.95 and sc["mean_distance_m"] <= 1.5
+    assert sc["max_intrusion_m"] <= 1.0 and sc["time_outside_area_s"] == 0.0
+    assert sc["final_distance_to_recovery_m"] <= 1.5
 
 
 def test_no_patch_explores_and_comes_home(lake: Params) -> None:
@@ -101,7 +114,8 @@ def test_simulate_cli_writes_log_summary_plot(tmp_path: Path) -> None:
     assert {"t", "lat", "lon", "depth", "yaw_deg", "state", "phase", "c", "wp"} <= set(records[0])
     assert records[1]["t"] == pytest.approx(0.1)
     assert any("event" in r and "upload" in r["event"] for r in records)
-    assert {r["state"] for r in records} >= {"READY", "RUNNING"}
+    assert "RUNNING" in {r["state"] for r in records}
+    assert records[0]["event"].endswith("upload 9 waypoints; start")  # one tick: IDLE -> READY -> RUNNING
     doc = json.loads(summ.read_text())
     for key in ("phase_durations_s", "path_length_m", "detection_t_s", "circumnavigation", "score"):
         assert key in doc

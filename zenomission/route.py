@@ -30,7 +30,12 @@ class Router:
     """
 
     def __init__(
-        self, free: Polygon, patch: BaseGeometry, margin_m: float, extra: Sequence[FloatArray] = (), round_patch: bool = True
+        self,
+        free: Polygon,
+        patch: BaseGeometry,
+        margin_m: float,
+        extra: Sequence[FloatArray] = (),
+        round_patch: bool = True,
     ) -> None:
         self.free = free
         self.free_tol = free.buffer(_EPS_M * 10)
@@ -50,8 +55,27 @@ class Router:
         seg: BaseGeometry = LineString([a, b]) if np.hypot(*(b - a)) > 1e-9 else Point(a)
         return bool(self.free_tol.covers(seg) and seg.distance(self.patch) >= self.margin_m - 1e-6)
 
+    def escape(self, a: FloatArray) -> FloatArray:
+        """``a`` itself, or, if it lies within the margin of the patch, the nearest point
+        just outside the margin (inside the free polygon): where a route may start."""
+        if self.patch.is_empty or Point(a).distance(self.patch) >= self.margin_m - 1e-6:
+            return a
+        ring = self.patch.buffer(self.margin_m + 0.2, quad_segs=8).boundary.intersection(self.free)
+        if ring.is_empty:
+            return a
+        q = nearest_points(ring, Point(a))[0]
+        return np.array([q.x, q.y])
+
     def route(self, a: FloatArray, b: FloatArray) -> list[FloatArray] | None:
-        """Points from a to b (both included), or None if no such path exists."""
+        """Points from a to b (both included), or None if no such path exists.
+
+        A start within the margin (a vehicle that has just gone round the patch) first
+        steps out to the nearest point outside it.
+        """
+        out = self.escape(a)
+        if out is not a:
+            rest = self.route(out, b)
+            return None if rest is None else [a, *rest]
         if self.clear(a, b):
             return [a, b]
         pts = [a, b, *self.nodes]

@@ -3,7 +3,7 @@ name: lake/border
 start: [43.70600, 10.47500]
 seed: 3
 patches:
-  - center: [43.70643, 10.47580]
+  - center: [43.70639, 10.47563]   # 3 m inside the border: the contour crosses it
     peak: 100
     sigma: [7.0, 7.0]
     heading_deg: 0

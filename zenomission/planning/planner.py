@@ -14,21 +14,31 @@ incident came from position messages that had stopped.
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
+from shapely.geometry import LineString, Point, Polygon, box
+from shapely.geometry.base import BaseGeometry
+from shapely.ops import unary_union
 
 from zenomission.geo import FastFrame, FloatArray
 from zenomission.mission import Waypoint
 from zenomission.params import Params
-from zenomission.patterns import plan_exploration
+from zenomission.patterns.clessidra import clessidra_rombo
+from zenomission.patterns.transects import sweep_lines
 from zenomission.planning.sequencer import Link, Sequencer
+from zenomission.route import Router, into
 from zenomission.sim.mapping import Maps
 from zenomission.sim.vehicle import NavStatus
 
 PHASES = ("explore", "approach", "circumnavigate", "reverse", "return", "done")
+#: A patch gone round is remembered as the map's soglia cells grown by this much (m).
+KNOWN_PATCH_GROWTH_M = 6.0
+#: The safe return keeps this far (m) from every map cell at or above soglia.
+RETURN_MARGIN_M = 2.5
 
 
 @dataclass(frozen=True)
@@ -59,12 +69,28 @@ Step = Fly | Finished | Lost
 
 
 class Tracker(Protocol):
-    """A circumnavigation strategy."""
+    """A circumnavigation strategy.
+
+    ``return_mode`` is "perimeter" (the report's return along the border) or "safe" (a
+    shortest path that keeps clear of every patch found); ``resume_after`` says whether
+    exploration resumes after a patch (several patches); ``sweep_unvisited`` whether the
+    part of the area the exploration missed is swept before giving up.
+    """
 
     name: str
+    return_mode: str
+    resume_after: bool
+    sweep_unvisited: bool
+    exploration_inset_m: float
 
     def detect(self, planner: Planner) -> Fly | None:
-        """During exploration, after each reading: the first tracking leg, or None."""
+        """During exploration, at each map inspection: the first tracking leg, or None."""
+
+    def patch_estimate(self, planner: Planner) -> BaseGeometry:
+        """The tracker's own estimate of the patch just finished (Local m), may be empty."""
+
+    def update(self, planner: Planner) -> Step | None:
+        """While tracking, after each reading: a new step, or None to keep flying."""
 
     def next(self, planner: Planner) -> Step:
         """The tracking mission just completed: what next."""
@@ -78,6 +104,7 @@ class Outcome:
     circumnavigation_start_t_s: float | None = None
     circumnavigation_end_t_s: float | None = None
     circumnavigation_completed: bool = False
+    patches_done: int = 0
     patch_found: bool = False
     finished: bool = False
     notes: list[str] = field(default_factory=list)
@@ -116,6 +143,12 @@ class Planner:
         #: planner did on each map message, not on every reading.
         self.inspect_period_s = 0.5
         self.next_inspection_t = 0.0
+        self.known_patches: BaseGeometry = Polygon()
+        #: Every patch gone round, as estimated (Local m).
+        self.patches: BaseGeometry = Polygon()
+        #: The last readings: (t s, c percent, a m, b m), newest last.
+        self.recent: deque[tuple[float, float, float, float]] = deque(maxlen=80)
+        self.swept = False
 
     # --- helpers for trackers --------------------------------------------------------
     def event(self, text: str) -> None:
@@ -176,6 +209,7 @@ class Planner:
         if self.nav is None:
             return
         self.maps.update(self.pos_local[0], self.pos_local[1], c_pct)
+        self.recent.append((t_s, c_pct, self.pos_local[0], self.pos_local[1]))
         if (
             self.phase == "explore"
             and not self.silent
@@ -184,6 +218,8 @@ class Planner:
             and self.t_s >= self.next_inspection_t
         ):
             self.next_inspection_t = self.t_s + self.inspect_period_s
+            if self.in_known_patch():
+                return
             leg = self.tracker.detect(self)
             if leg is not None:
                 self.outcome.patch_found = True
@@ -191,6 +227,14 @@ class Planner:
                     self.outcome.detection_t_s = self.t_s
                 self.event("patch detected")
                 self.fly(leg)
+        elif (
+            self.phase in ("approach", "circumnavigate", "reverse")
+            and not self.silent
+            and not self.sequencer.busy
+        ):
+            step = self.tracker.update(self)
+            if step is not None:
+                self._apply(step)
 
     def tick(self, t_s: float) -> None:
         """Advance the planner's own logic at time ``t_s`` (s)."""
@@ -206,7 +250,9 @@ class Planner:
             return
         if not self.exploration:
             start = self.fast.ned2ll(*self.fast.local2ned(*self.pos_local))
-            self.exploration = plan_exploration("clessidra-rombo", self.params, start).waypoints
+            self.exploration = clessidra_rombo(
+                self.params, start, inset_m=self.tracker.exploration_inset_m
+            ).waypoints
             self.sequencer.replace(self.exploration)
             self.event(f"exploration: clessidra-rombo from {self.exploration[0].name}")
         self.sequencer.step(t_s)
@@ -216,48 +262,202 @@ class Planner:
 
     def _mission_completed(self) -> None:
         if self.phase == "explore":
-            self.event("no patch found")
-            self.outcome.notes.append("no patch found")
+            if self.tracker.sweep_unvisited and not self.swept:
+                self.swept = True
+                sweep = self.unvisited_sweep()
+                if sweep:
+                    self.event(f"exploring the part not yet covered: {len(sweep) // 2} transects")
+                    self.exploration = self.waypoints(sweep)
+                    self.explore_through(sweep)
+                    return
+            if not self.outcome.patch_found:
+                self.event("no patch found")
+                self.outcome.notes.append("no patch found")
             self.go_home()
         elif self.phase == "return":
             self.outcome.finished = True
             self.set_phase("done", "at the recovery point")
         elif self.phase in ("approach", "circumnavigate", "reverse"):
-            step = self.tracker.next(self)
-            if isinstance(step, Fly):
-                self.fly(step)
-            elif isinstance(step, Finished):
-                self.outcome.circumnavigation_end_t_s = self.t_s
-                self.outcome.circumnavigation_completed = step.completed
-                if step.note:
-                    self.outcome.notes.append(step.note)
-                self.event(
-                    "circumnavigation "
-                    + ("completed" if step.completed else "ended")
-                    + (f": {step.note}" if step.note else "")
-                )
-                self.go_home()
-            else:
-                self.event(f"patch lost: {step.note}; resuming exploration")
-                self.resume_exploration()
+            self._apply(self.tracker.next(self))
 
-    def resume_exploration(self) -> None:
-        """Upload the exploration again from its waypoint nearest the vehicle."""
+    def _apply(self, step: Step) -> None:
+        if isinstance(step, Fly):
+            self.fly(step)
+        elif isinstance(step, Finished):
+            if self.outcome.circumnavigation_end_t_s is None or self.outcome.patches_done == 0:
+                self.outcome.circumnavigation_end_t_s = self.t_s
+            self.outcome.circumnavigation_completed = (
+                self.outcome.circumnavigation_completed or step.completed
+            )
+            self.outcome.patches_done += 1
+            if step.note:
+                self.outcome.notes.append(step.note)
+            self.event(
+                "circumnavigation "
+                + ("completed" if step.completed else "ended")
+                + (f": {step.note}" if step.note else "")
+            )
+            self.remember_patch()
+            if self.tracker.resume_after and self.remaining_exploration():
+                self.event("resuming exploration for further patches")
+                self.resume_exploration()
+            else:
+                self.go_home()
+        else:
+            self.event(f"patch lost: {step.note}; resuming exploration")
+            self.resume_exploration()
+
+    def remaining_exploration(self) -> tuple[Waypoint, ...]:
+        """The exploration waypoints from the one nearest the vehicle on (empty if at the end)."""
+        if not self.exploration:
+            return ()
         pts = np.array([self.area.to_local(w.ll) for w in self.exploration])
         k = int(np.argmin(np.hypot(*(pts - np.array(self.pos_local)).T)))
+        rest = self.exploration[k:]
+        if len(rest) == 1 and math.dist(tuple(pts[-1]), self.pos_local) < 2.0:
+            return ()
+        return rest
+
+    def resume_exploration(self) -> None:
+        """Upload the exploration again from its waypoint nearest the vehicle, routed round
+        the patches already gone round."""
         self.set_phase("explore")
         self.flying = None
-        self.sequencer.replace(self.exploration[k:])
+        rest = self.remaining_exploration() or self.exploration[-1:]
+        self.explore_through([tuple(self.area.to_local(w.ll)) for w in rest])
 
+    def explore_through(
+        self, points_local_m: Sequence[tuple[float, float]] | Sequence[FloatArray]
+    ) -> None:
+        """Fly these exploration points, each leg routed so that it keeps RETURN_MARGIN_M from
+        every patch already gone round; points that cannot be reached that way are skipped
+        (e.g. behind a patch that touches the border). Goes home if none is left."""
+        if self.patches.is_empty:
+            self.sequencer.replace(self.waypoints(np.asarray(points_local_m, dtype=float)))
+            return
+        free = self.area.inner(self.params.border_clearance_m)
+        router = Router(free, self.patches, RETURN_MARGIN_M)
+        here = into(free, np.array(self.pos_local))
+        routed: list[tuple[float, float]] = []
+        skipped = 0
+        for p in points_local_m:
+            target = into(free, np.asarray(p, dtype=float))
+            leg = router.route(here, target)
+            if leg is None:
+                skipped += 1
+                continue
+            routed += [(float(q[0]), float(q[1])) for q in leg[1:]]
+            here = target
+        if skipped:
+            self.event(
+                f"skipping {skipped} exploration waypoint(s) that cannot be reached without crossing a patch"
+            )
+        if not routed:
+            self.go_home()
+            return
+        self.sequencer.replace(self.waypoints(routed))
+
+    def unvisited_sweep(self) -> list[tuple[float, float]]:
+        """Transects (spacing 2 r) over the part of the area no reading covered, as Local points."""
+        free = self.area.inner(self.params.border_clearance_m)
+        seen = self.maps.weight > 0
+        ca, cb = self.maps.cell_a, self.maps.cell_b
+        cells = np.argwhere(~seen & self.maps.inside)
+        if len(cells) == 0:
+            return []
+        gap = unary_union(
+            [box(i * ca, j * cb, (i + 1) * ca, (j + 1) * cb) for i, j in cells]
+        ).intersection(free)
+        if gap.is_empty or gap.area < 4 * self.params.radius_m**2:
+            return []
+        v = self.area.vertices_local_m
+        e = v[1] - v[0]
+        heading = math.atan2(e[1], e[0])
+        pts: list[tuple[float, float]] = []
+        forward = True
+        for seg in sweep_lines(free, heading, 2 * self.params.radius_m):
+            piece = LineString(seg).intersection(gap.buffer(self.params.radius_m))
+            if piece.is_empty or piece.length < 2.0:
+                continue
+            coords = np.asarray(
+                piece.coords
+                if piece.geom_type == "LineString"
+                else max(piece.geoms, key=lambda g: g.length).coords
+            )
+            a, b = (coords[0], coords[-1]) if forward else (coords[-1], coords[0])
+            pts += [(float(a[0]), float(a[1])), (float(b[0]), float(b[1]))]
+            forward = not forward
+        if pts and math.dist(pts[0], self.pos_local) > math.dist(pts[-1], self.pos_local):
+            pts.reverse()
+        return pts
+
+    # --- known patches ------------------------------------------------------------------
+    def patch_region(self, level_pct: float | None = None) -> BaseGeometry:
+        """Cells measured at or above ``level_pct`` (default soglia), as Local polygons (m), merged."""
+        virtual = self.maps.virtual
+        level = 100.0 * self.params.soglia if level_pct is None else level_pct
+        cells = np.argwhere(virtual >= level)
+        if len(cells) == 0:
+            return Polygon()
+        ca, cb = self.maps.cell_a, self.maps.cell_b
+        boxes = [box(i * ca, j * cb, (i + 1) * ca, (j + 1) * cb) for i, j in cells]
+        return unary_union(boxes)
+
+    def remember_patch(self) -> None:
+        """Keep the patch just finished (the tracker's estimate and the map's cells at
+        sogliaAvvicinamento), so that detection ignores it and the return avoids it."""
+        region = unary_union(
+            [
+                self.tracker.patch_estimate(self),
+                self.patch_region(100.0 * self.params.soglia_avvicinamento),
+            ]
+        )
+        if not region.is_empty:
+            self.patches = unary_union([self.patches, region])
+            self.known_patches = self.patches.buffer(KNOWN_PATCH_GROWTH_M)
+
+    def in_known_patch(self) -> bool:
+        """True if the vehicle is within a patch already gone round (grown by a margin)."""
+        return not self.known_patches.is_empty and self.known_patches.covers(Point(self.pos_local))
+
+    # --- going home -----------------------------------------------------------------------
     def go_home(self) -> None:
+        """Return to the recovery point: the report's way or a safe path (tracker's choice)."""
+        pts = self.safe_return() if self.tracker.return_mode == "safe" else self.perimeter_return()
+        self.set_phase("return")
+        self.flying = None
+        self.sequencer.replace(self.waypoints(pts))
+
+    def perimeter_return(self) -> list[tuple[float, float]]:
         """The seed's return: to the nearest vertex, then along the perimeter to WP0, then recovery."""
         v = self.area.vertices_local_m
         k = int(np.argmin(np.hypot(*(v - np.array(self.pos_local)).T)))
         order = {0: [0], 1: [1, 0], 2: [2, 3, 0], 3: [3, 0]}[k]
-        pts = [tuple(v[i]) for i in order]
+        pts = [(float(v[i][0]), float(v[i][1])) for i in order]
         rec = self.area.to_local(self.params.recovery_ll_deg)
         if math.hypot(rec[0] - pts[-1][0], rec[1] - pts[-1][1]) > 0.01:
             pts.append((float(rec[0]), float(rec[1])))
-        self.set_phase("return")
-        self.flying = None
-        self.sequencer.replace(self.waypoints(pts))
+        return pts
+
+    def safe_return(self) -> list[tuple[float, float]]:
+        """Shortest path to the recovery point that keeps RETURN_MARGIN_M from every cell the
+        map holds at or above soglia, inside the area shrunk by border_clearance."""
+        free = self.area.inner(self.params.border_clearance_m)
+        rec = self.area.to_local(self.params.recovery_ll_deg)
+        obstacle = unary_union([self.patches, self.patch_region()])
+        here = np.array(self.pos_local)
+        entry = into(free, rec)
+        margin = RETURN_MARGIN_M
+        router = Router(free, obstacle, margin)
+        # Start from the vehicle's position, or from the nearest free point if it is in the margin.
+        path = router.route(into(free, here), entry)
+        if path is None:
+            router = Router(free, obstacle, margin / 2)
+            path = router.route(into(free, here), entry)
+        if path is None:
+            self.event("no return path keeps clear of the patch: going straight")
+            path = [here, entry]
+        pts = [(float(p[0]), float(p[1])) for p in path[1:]]
+        if math.dist(pts[-1], (float(rec[0]), float(rec[1]))) > 0.01:
+            pts.append((float(rec[0]), float(rec[1])))
+        return pts

@@ -31,6 +31,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
 
 from zenomission.planning.planner import Finished, Fly, Lost, Planner, Step
 
@@ -159,6 +161,10 @@ class SeedTracker:
     """The report's Algorithm 2 as a tracker strategy."""
 
     name: str = "seed"
+    return_mode: str = "perimeter"
+    resume_after: bool = False
+    sweep_unvisited: bool = False
+    exploration_inset_m: float = 0.0
     start: tuple[float, float] | None = None
     yaws_rad: list[float] = field(default_factory=list)
     last: tuple[tuple[float, float], tuple[float, float]] | None = None  # (O0, O1) of the last step
@@ -195,6 +201,14 @@ class SeedTracker:
     def detect(self, planner: Planner) -> Fly | None:
         """First leg as soon as the window ahead holds a candidate O2."""
         return self._leg(planner)
+
+    def patch_estimate(self, planner: Planner) -> BaseGeometry:
+        """The report had no estimate of the patch: nothing beyond the map."""
+        return Polygon()
+
+    def update(self, planner: Planner) -> Step | None:
+        """The report's planner acts only when O2 is reached."""
+        return None
 
     def next(self, planner: Planner) -> Step:
         """O2 reached (it is the new O0): termination check, then the next leg."""

@@ -48,15 +48,22 @@ class Sequencer:
         self.last = None
 
     def step(self, t_s: float) -> None:
-        """Send the next command if one is due."""
+        """Send the commands that are due; several in a row when the link answers at once."""
+        for _ in range(5):
+            before = self.link.state()
+            if not self._step_once(t_s) or self.link.state() == before:
+                return
+
+    def _step_once(self, t_s: float) -> bool:
+        """Send at most one command; True if one was sent."""
         if self.pending is None:
-            return
+            return False
         state = self.link.state()
         # Done once our mission runs; a short one may already be COMPLETED when next seen.
         if self.started and state in ("RUNNING", "COMPLETED"):
             self.pending = None
             self.last = None
-            return
+            return False
         if state == "RUNNING":
             command = "pause"
         elif state in ("PAUSED", "COMPLETED"):
@@ -68,13 +75,13 @@ class Sequencer:
             # READY -delete->): start it, and it is paused and deleted at the next steps.
             command = "start"
         else:
-            return
+            return False
         if (
             self.last is not None
             and self.last[:2] == (command, state)
             and t_s - self.last[2] < self.retry_s
         ):
-            return
+            return False
         self.last = (command, state, t_s)
         if command == "upload":
             self.link.upload(self.pending)
@@ -85,3 +92,4 @@ class Sequencer:
             self.log(command)
             if command == "start" and self.uploaded:
                 self.started = True
+        return True

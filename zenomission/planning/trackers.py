@@ -5,10 +5,12 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from zenomission.planning.planner import Tracker
+from zenomission.planning.robust import RobustTracker
 from zenomission.planning.seed import SeedTracker
 
 #: CLI name -> factory of a fresh tracker for one run.
 TRACKERS: dict[str, Callable[[], Tracker]] = {
+    "robust": RobustTracker,
     "seed": SeedTracker,
 }
-DEFAULT_TRACKER = "seed"
+DEFAULT_TRACKER = "robust"

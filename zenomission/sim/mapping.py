@@ -120,7 +120,7 @@ class Maps:
     def _virtual(self, w: FloatArray, s: FloatArray) -> FloatArray:
         out = np.full(w.shape, -1.0)
         np.divide(s, w, out=out, where=w > 0)
-        return out
+        return np.minimum(out, 100.0, out=out)  # S / W can round a hair above 100
 
     def _reliable(self, w: FloatArray, visited: np.ndarray) -> FloatArray:
         rel = 100.0 * (1.0 - np.exp(w * (-1.0 / RELIABILITY_WEIGHT)))

@@ -17,7 +17,7 @@ from typing import Any
 import contourpy
 import numpy as np
 import shapely
-from shapely.geometry import LineString, MultiLineString, Point, Polygon
+from shapely.geometry import MultiLineString, Polygon
 
 from zenomission.geo import FloatArray
 from zenomission.sim.run import RunResult
@@ -69,17 +69,19 @@ def score(result: RunResult) -> dict[str, Any]:
         t_mid = t_end
     poly = area_polygon_en(result)
     path = path_en(result)
-    track = LineString(path) if len(path) >= 2 else (Point(path[0]) if len(path) else None)
+    track = len(path) > 0
     dt = 1.0 / (len(result.t) / t_end) if t_end > 0 and result.t else 0.0
     inside = (
         shapely.contains_xy(poly.buffer(1e-6), path[:, 0], path[:, 1])
         if len(path)
         else np.array([], bool)
     )
+    # The launch point is usually on the shore: count only after the vehicle first got in.
+    entered = int(np.argmax(inside)) if inside.any() else len(inside)
     out: dict[str, Any] = {
         "level_pct": level,
         "contour_at_t_s": round(t_mid, 1),
-        "time_outside_area_s": round(float((~inside).sum()) * dt, 1),
+        "time_outside_area_s": round(float((~inside[entered:]).sum()) * dt, 1),
     }
     rec = result.params.area.frame.local2ned(
         *result.params.area.to_local(result.params.recovery_ll_deg)
@@ -92,30 +94,58 @@ def score(result: RunResult) -> dict[str, Any]:
     clipped = shapely.intersection(MultiLineString(lines), poly) if lines else None
     length = float(clipped.length) if clipped is not None else 0.0
     out["contour_length_m"] = round(length, 1)
-    if clipped is None or length == 0 or track is None:
+    if clipped is None or length == 0 or not track:
         out.update(
             contour_coverage=None, mean_distance_m=None, p95_distance_m=None, max_intrusion_m=0.0
         )
         return out
-    near = shapely.intersection(clipped, track.buffer(params.radius_m, quad_segs=8))
-    out["contour_coverage"] = round(float(near.length) / length, 4)
+    # Distances to the track from points every SAMPLE_STEP_M along the contour; the track is
+    # its records (5 cm apart at 0.5 m/s and 10 Hz), searched with an STR tree.
+    tree = shapely.STRtree(shapely.points(path))
     n_samples = max(2, int(length / SAMPLE_STEP_M))
-    samples = shapely.line_interpolate_point(
-        shapely.line_merge(clipped), np.linspace(0, 1, n_samples), normalized=True
+    parts = [g for g in getattr(clipped, "geoms", [clipped]) if g.length > 0]
+    samples = np.concatenate(
+        [
+            shapely.get_coordinates(
+                shapely.line_interpolate_point(
+                    g, np.linspace(0, g.length, max(2, int(n_samples * g.length / length)))
+                )
+            )
+            for g in parts
+        ]
     )
-    dist = shapely.distance(samples, track)
+    _, dist = tree.query_nearest(shapely.points(samples), return_distance=True, all_matches=False)
+    out["contour_coverage"] = round(float(np.mean(dist <= params.radius_m)), 4)
     out["mean_distance_m"] = round(float(np.mean(dist)), 3)
     out["p95_distance_m"] = round(float(np.percentile(dist, 95)), 3)
-    assert result.field_ is not None
-    c_true = result.field_.value_track(result.n, result.e, result.t)
-    deep = c_true >= level
-    if deep.any():
-        contour_lines = MultiLineString(lines)
-        depths = shapely.distance(shapely.points(path[deep]), contour_lines)
-        out["max_intrusion_m"] = round(float(depths.max()), 3)
-    else:
-        out["max_intrusion_m"] = 0.0
+    out["max_intrusion_m"] = round(max_intrusion(result, level), 3)
     return out
+
+
+def max_intrusion(result: RunResult, level_pct: float, bin_s: float = 30.0) -> float:
+    """Deepest the vehicle went inside the true level (m): for each record inside it, the
+    distance to the level's contour at that time (contours every ``bin_s`` seconds)."""
+    assert result.field_ is not None
+    t = np.asarray(result.t)
+    c_true = result.field_.value_track(result.n, result.e, t)
+    deep = np.flatnonzero(c_true >= level_pct)
+    if len(deep) == 0:
+        return 0.0
+    path = path_en(result)
+    bins = np.floor(t[deep] / bin_s).astype(int)
+    worst = 0.0
+    for b in np.unique(bins):
+        idx = deep[bins == b]
+        lines = true_contours(result, level_pct, (b + 0.5) * bin_s)
+        if not lines:
+            continue
+        pts = np.concatenate(lines)
+        tree = shapely.STRtree(shapely.points(pts))
+        _, d = tree.query_nearest(
+            shapely.points(path[idx]), return_distance=True, all_matches=False
+        )
+        worst = max(worst, float(d.max()))
+    return worst
 
 
 def summary(result: RunResult) -> dict[str, Any]:

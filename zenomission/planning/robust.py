@@ -1,0 +1,270 @@
+"""The default tracker: a sliding-mode level-set follower turned into short waypoint lists.
+
+The law (Matveev, Teimoori and Savkin, Automatica 2012) needs no gradient, only the
+reading ``c`` and its rate ``c_dot`` along the path, both from a linear fit of the last
+``window_s`` seconds of readings::
+
+    s = c_dot + chi(c - level),  chi(z) = gamma * clip(z, -delta, delta)
+    omega = -direction * omega_max * clip(s / eps, -1, 1)
+
+(``direction`` +1 keeps the patch on the vehicle's right; a positive omega turns right,
+clockwise seen from above.) The vehicle is driven only through waypoint lists, as Zeno
+is: every ``replan_s`` seconds the planner uploads two waypoints on the arc the law
+commands (1.5 m and 3 m ahead). The tracked level is ``level_fraction`` x soglia, so
+that the path runs outside the soglia contour by a standoff that absorbs sensor noise
+and the vehicle's turning radius (v / omega_max = 1.4 m for Zeno).
+
+At the work-area border (the next waypoint would leave the area shrunk by
+border_clearance) the vehicle turns back, follows the contour the other way, and
+finishes at the border's second touch: the report's open case of a patch at the border.
+The loop is closed when the vehicle has turned through a full circle and is back
+within ``close_m`` of where it started tracking.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from shapely.geometry import Point, Polygon
+from shapely.geometry.base import BaseGeometry
+from shapely.validation import make_valid
+
+from zenomission.planning.planner import Finished, Fly, Lost, Planner, Step
+
+
+def fit_rate(t_s: np.ndarray, c: np.ndarray) -> tuple[float, float]:
+    """Least-squares line through (t, c): (value at the last t, slope per second)."""
+    if len(t_s) < 3:
+        return (float(c[-1]) if len(c) else 0.0), 0.0
+    tt = t_s - t_s[-1]
+    slope, intercept = np.polyfit(tt, c, 1)
+    return float(intercept), float(slope)
+
+
+def sliding_turn_rate(
+    c: float,
+    c_dot: float,
+    level: float,
+    direction: int,
+    omega_max: float,
+    gamma: float,
+    delta: float,
+    eps: float,
+) -> float:
+    """Commanded turn rate (rad/s, positive clockwise) of the saturated sliding-mode law."""
+    z = max(-delta, min(delta, c - level))
+    s = c_dot + gamma * z
+    return -direction * omega_max * max(-1.0, min(1.0, s / eps))
+
+
+def arc_points(
+    a: float, b: float, heading_rad: float, omega: float, speed: float, distances: tuple[float, ...]
+) -> list[tuple[float, float]]:
+    """Points at the given arc lengths (m) along a constant-turn arc from (a, b) (Local m).
+
+    ``heading_rad`` is from the a axis towards b; ``omega`` (rad/s) at ``speed`` (m/s).
+    """
+    kappa = omega / speed if speed > 0 else 0.0
+    out = []
+    for d in distances:
+        if abs(kappa) < 1e-9:
+            out.append((a + d * math.cos(heading_rad), b + d * math.sin(heading_rad)))
+        else:
+            h1 = heading_rad + kappa * d
+            out.append(
+                (
+                    a + (math.sin(h1) - math.sin(heading_rad)) / kappa,
+                    b - (math.cos(h1) - math.cos(heading_rad)) / kappa,
+                )
+            )
+    return out
+
+
+@dataclass
+class RobustTracker:
+    """Sliding-mode contour following with border turn-back (see the module docstring)."""
+
+    name: str = "robust"
+    return_mode: str = "safe"
+    resume_after: bool = True
+    sweep_unvisited: bool = True
+    exploration_inset_m: float = 1.0
+    level_fraction: float = 0.85
+    window_s: float = 2.0
+    omega_max_rps: float = math.radians(20.0)
+    gamma: float = 0.2
+    delta_pct: float = 5.0
+    eps_pct_s: float = 1.0
+    replan_s: float = 0.5
+    lookahead_m: tuple[float, ...] = (1.5, 3.0)
+    close_m: float = 2.5
+    lost_s: float = 20.0
+    max_circumnavigation_s: float = 1800.0
+    direction: int = 1
+    start: tuple[float, float] | None = None
+    start_t: float = 0.0
+    turned_rad: float = 0.0
+    travelled_m: float = 0.0
+    last_yaw: float | None = None
+    last_pos: tuple[float, float] | None = None
+    next_replan_t: float = 0.0
+    low_since: float | None = None
+    border_hits: int = 0
+    border_at_m: float = 0.0
+    turning_back: bool = False
+    history: list[tuple[float, float]] = field(default_factory=list)
+    #: (position, turned so far rad, travelled so far m) while circumnavigating.
+    loop: list[tuple[tuple[float, float], float, float]] = field(default_factory=list)
+
+    def _level(self, planner: Planner) -> float:
+        return 100.0 * planner.params.soglia * self.level_fraction
+
+    def _estimate(self, planner: Planner) -> tuple[float, float]:
+        window = max(self.window_s, 2.0 + 40.0 * planner.params.std_perc)
+        recent = [r for r in planner.recent if r[0] >= planner.t_s - window]
+        if not recent:
+            return 0.0, 0.0
+        arr = np.asarray(recent)
+        return fit_rate(arr[:, 0], arr[:, 1])
+
+    def reset(self) -> None:
+        """Forget the patch just finished (the planner may resume exploring)."""
+        self.direction = 1
+        self.start = None
+        self.turned_rad = 0.0
+        self.travelled_m = 0.0
+        self.last_yaw = None
+        self.last_pos = None
+        self.low_since = None
+        self.border_hits = 0
+        self.turning_back = False
+        self.history = []
+        self.loop = []
+
+    def detect(self, planner: Planner) -> Fly | None:
+        """Start as soon as the readings of the last second average sogliaAvvicinamento."""
+        recent = [r[1] for r in planner.recent if r[0] >= planner.t_s - 1.0]
+        if not recent or sum(recent) / len(recent) < 100.0 * planner.params.soglia_avvicinamento:
+            return None
+        self.reset()
+        leg = self._leg(planner, "approach")
+        return leg if isinstance(leg, Fly) else None
+
+    def _leg(self, planner: Planner, phase: str) -> Fly | Step:
+        c, c_dot = self._estimate(planner)
+        omega = sliding_turn_rate(
+            c,
+            c_dot,
+            self._level(planner),
+            self.direction,
+            self.omega_max_rps,
+            self.gamma,
+            self.delta_pct,
+            self.eps_pct_s,
+        )
+        a, b = planner.pos_local
+        pts = arc_points(
+            a, b, planner.yaw_local_rad, omega, planner.params.speed_mps, self.lookahead_m
+        )
+        inner = planner.area.inner(planner.params.border_clearance_m)
+        if not all(inner.covers(Point(p)) for p in pts):
+            return self._border(planner, pts)
+        self.next_replan_t = planner.t_s + self.replan_s
+        return Fly(tuple(pts), phase)
+
+    def _border(self, planner: Planner, ahead: list[tuple[float, float]]) -> Step:
+        if self.border_hits >= 1 and self.travelled_m - self.border_at_m > 5.0:
+            return Finished(
+                True,
+                "patch at the work-area border: the reachable arc was covered from border to border",
+            )
+        if self.border_hits == 0:
+            self.border_hits = 1
+            self.border_at_m = self.travelled_m
+            self.direction = -self.direction
+            planner.event(
+                "work-area border reached: turning back to follow the contour the other way"
+            )
+        # Turn back towards where the vehicle was a few seconds ago (inside, on the track).
+        back = (
+            self.history[-40]
+            if len(self.history) >= 40
+            else (self.history[0] if self.history else planner.pos_local)
+        )
+        here = planner.pos_local
+        if math.dist(back, here) < 1.5:
+            inner = planner.area.inner(planner.params.border_clearance_m)
+            centre = inner.representative_point()
+            d = math.dist((centre.x, centre.y), here)
+            back = (
+                here[0] + 2.0 * (centre.x - here[0]) / d,
+                here[1] + 2.0 * (centre.y - here[1]) / d,
+            )
+        self.turning_back = True
+        return Fly((back,), "reverse", "turn back at the border")
+
+    def update(self, planner: Planner) -> Step | None:
+        """After each reading: book-keeping, termination checks, re-planning when due."""
+        if planner.t_s < self.next_replan_t or self.turning_back:
+            return None
+        pos = planner.pos_local
+        yaw = planner.yaw_local_rad
+        if self.last_yaw is not None and self.last_pos is not None:
+            self.turned_rad += (yaw - self.last_yaw + math.pi) % (2 * math.pi) - math.pi
+            self.travelled_m += math.dist(pos, self.last_pos)
+        self.last_yaw, self.last_pos = yaw, pos
+        self.history.append(pos)
+        c, _ = self._estimate(planner)
+        level = self._level(planner)
+        if self.start is None:
+            if abs(c - level) < 0.15 * level:
+                self.start, self.start_t = pos, planner.t_s
+                self.turned_rad = 0.0
+                self.travelled_m = 0.0
+                planner.set_phase("circumnavigate", f"on the {level:.0f} % level")
+                planner.outcome.circumnavigation_start_t_s = (
+                    planner.outcome.circumnavigation_start_t_s or planner.t_s
+                )
+        else:
+            if self._loop_closed(pos):
+                return Finished(True)
+            self.loop.append((pos, self.turned_rad, self.travelled_m))
+            if abs(self.turned_rad) >= 3 * math.pi:
+                return Finished(True, "closed by heading: the patch moved while going round")
+            if planner.t_s - self.start_t > self.max_circumnavigation_s:
+                return Finished(False, f"gave up after {self.max_circumnavigation_s:.0f} s")
+        if c < 0.5 * level:
+            self.low_since = self.low_since if self.low_since is not None else planner.t_s
+            if planner.t_s - self.low_since > self.lost_s:
+                return Lost(f"readings below {0.5 * level:.0f} % for {self.lost_s:.0f} s")
+        else:
+            self.low_since = None
+        return self._leg(planner, "circumnavigate" if self.start is not None else "approach")
+
+    def _loop_closed(self, pos: tuple[float, float]) -> bool:
+        """True if ``pos`` is back within close_m of the track flown at least a full turn
+        (340 deg) and 10 m earlier: the loop round the patch is closed."""
+        if len(self.loop) < 3:
+            return False
+        pts = np.array([p for p, _, _ in self.loop])
+        turned = np.array([t for _, t, _ in self.loop])
+        run = np.array([d for _, _, d in self.loop])
+        near = np.hypot(pts[:, 0] - pos[0], pts[:, 1] - pos[1]) <= self.close_m
+        full = np.abs(self.turned_rad - turned) >= math.radians(340)
+        far = self.travelled_m - run > 10.0
+        return bool(np.any(near & full & far))
+
+    def patch_estimate(self, planner: Planner) -> BaseGeometry:
+        """The region enclosed by the track flown round the patch (Local m): the patch lies in it."""
+        pts = [p for p, _, _ in self.loop]
+        if len(pts) < 3:
+            return Polygon()
+        poly = make_valid(Polygon(pts))
+        return poly if poly.area > 0 else Polygon()
+
+    def next(self, planner: Planner) -> Step:
+        """The short list ran out (or the turn-back was reached): plan again."""
+        self.turning_back = False
+        return self._leg(planner, "circumnavigate" if self.start is not None else "approach")
