@@ -22,6 +22,7 @@ COMMANDS = {
     "plan": "plan",
     "backup": "backup",
     "simulate": "simulate",
+    "bench": "bench",
 }
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from zenomission.planning.backup_tracker import BackupTracker
 from zenomission.planning.planner import Tracker
 from zenomission.planning.robust import RobustTracker
 from zenomission.planning.seed import SeedTracker
@@ -11,6 +12,7 @@ from zenomission.planning.seed import SeedTracker
 #: CLI name -> factory of a fresh tracker for one run.
 TRACKERS: dict[str, Callable[[], Tracker]] = {
     "robust": RobustTracker,
+    "backup": BackupTracker,
     "seed": SeedTracker,
 }
 DEFAULT_TRACKER = "robust"

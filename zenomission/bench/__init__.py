@@ -1,0 +1,1 @@
+"""``zenomission bench``: scenario families, missions in parallel, and the report."""

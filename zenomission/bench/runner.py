@@ -1,0 +1,66 @@
+"""One benchmark mission: run it and reduce it to the metrics of the report."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from zenomission.errors import InputError
+from zenomission.params import load_params
+from zenomission.planning.trackers import TRACKERS
+from zenomission.sim.run import simulate
+from zenomission.sim.scenario import require_scenario
+from zenomission.sim.score import summary
+
+#: A mission has this much simulated time per square metre of area, plus a base (s).
+TIME_PER_M2_S = 0.6
+BASE_TIME_S = 2400.0
+
+
+def family_of(scenario_path: Path) -> str:
+    """``round_3.yaml`` -> ``round``."""
+    return scenario_path.stem.rsplit("_", 1)[0]
+
+
+def run_mission(params_path: str, scenario_path: str, tracker: str) -> dict[str, Any]:
+    """Run one mission and return its metrics (one CSV row)."""
+    params = load_params(params_path).params
+    if params is None:
+        raise InputError(f"{params_path}: not a usable parameter file")
+    scen, _ = require_scenario(scenario_path)
+    max_time = BASE_TIME_S + TIME_PER_M2_S * params.area.area_m2
+    result = simulate(params, scen, TRACKERS[tracker](), max_time_s=max_time)
+    doc = summary(result)
+    sc = doc["score"]
+    circ = doc["circumnavigation"]
+    has_contour = bool(sc.get("contour_length_m"))
+    coverage = sc.get("contour_coverage")
+    if has_contour:
+        completed = bool(coverage is not None and coverage >= 0.95)
+    else:
+        completed = bool(doc["finished"] and not doc["patch_found"])
+    circ_time = None
+    ratio = None
+    if circ["start_t_s"] is not None and circ["end_t_s"] is not None and has_contour:
+        circ_time = circ["end_t_s"] - circ["start_t_s"]
+        lower = sc["contour_length_m"] / params.speed_mps
+        ratio = circ_time / lower if lower > 0 else None
+    final = sc.get("final_distance_to_recovery_m", math.inf)
+    return {
+        "area": Path(params_path).name.removesuffix(".params.yaml"),
+        "family": family_of(Path(scenario_path)),
+        "scenario": Path(scenario_path).stem,
+        "tracker": tracker,
+        "completed": completed,
+        "coverage": coverage,
+        "mean_distance_m": sc.get("mean_distance_m"),
+        "p95_distance_m": sc.get("p95_distance_m"),
+        "max_intrusion_m": sc.get("max_intrusion_m", 0.0),
+        "time_outside_area_s": sc.get("time_outside_area_s", 0.0),
+        "circumnavigation_s": None if circ_time is None else round(circ_time, 1),
+        "circ_over_lower_bound": None if ratio is None else round(ratio, 3),
+        "mission_time_s": doc["duration_s"],
+        "return_reached": bool(doc["finished"] and final <= 2.0),
+        "timed_out": doc["timed_out"],
+    }

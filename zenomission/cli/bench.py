@@ -1,0 +1,181 @@
+"""``zenomission bench``: many missions per tracker, in parallel, and a report."""
+
+from __future__ import annotations
+
+import json
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import click
+
+from zenomission.cli.console import console, err_console, figures_table
+from zenomission.errors import InputError, OutputExistsError
+from zenomission.fileio import write_atomic
+from zenomission.planning.trackers import DEFAULT_TRACKER, TRACKERS
+
+
+def _csv_list(value: str, known: tuple[str, ...] | list[str], what: str) -> tuple[str, ...]:
+    items = tuple(x.strip() for x in value.split(",") if x.strip())
+    bad = [x for x in items if x not in known]
+    if bad or not items:
+        raise click.BadParameter(
+            f"unknown {what} {', '.join(bad) or '(none)'}; choose from {', '.join(known)}"
+        )
+    return items
+
+
+@click.command("bench")
+@click.argument("suite_dir", required=False, type=click.Path(file_okay=False))
+@click.option(
+    "--families",
+    default=None,
+    help="Generate these families (comma-separated, or 'all') instead of reading SUITE_DIR.",
+)
+@click.option(
+    "--trackers",
+    default="robust,seed,backup",
+    show_default=True,
+    help="Trackers to compare, comma-separated.",
+)
+@click.option(
+    "--seeds",
+    type=click.IntRange(1, 1000),
+    default=7,
+    show_default=True,
+    help="Scenarios per family and area.",
+)
+@click.option(
+    "--workers",
+    type=click.IntRange(1, 64),
+    default=2,
+    show_default=True,
+    help="Parallel processes.",
+)
+@click.option(
+    "-o",
+    "--output",
+    "report_dir",
+    type=click.Path(file_okay=False),
+    required=True,
+    help="Report folder.",
+)
+@click.option(
+    "--examples/--no-examples",
+    default=True,
+    show_default=True,
+    help="Draw the PNG grid of example runs.",
+)
+@click.option("--force", is_flag=True, help="Overwrite an existing report.")
+def command(
+    suite_dir: str | None,
+    families: str | None,
+    trackers: str,
+    seeds: int,
+    workers: int,
+    report_dir: str,
+    examples: bool,
+    force: bool,
+) -> None:
+    """Run every scenario of a suite with each tracker and write a report.
+
+    The suite is either a folder written by an earlier run (SUITE_DIR), or generated
+    with --families (written to REPORT_DIR/suite for reuse): 10 families on three work
+    areas. The report has a Markdown table per family and tracker (rates with 95 %
+    confidence intervals), the targets for the default tracker, a CSV of every mission
+    and a PNG grid of example runs. Missions run in parallel; the result is the same
+    for any --workers.
+
+    \b
+    Examples:
+      zenomission bench --families all --seeds 7 --workers 2 -o bench-report
+      zenomission bench bench-report/suite --trackers robust -o bench-again
+    """
+    from zenomission.bench.families import FAMILIES, read_suite, write_suite
+    from zenomission.bench.report import csv_text, markdown, targets
+    from zenomission.bench.runner import run_mission
+
+    out = Path(report_dir)
+    names = _csv_list(trackers, list(TRACKERS), "tracker")
+    if (suite_dir is None) == (families is None):
+        raise click.UsageError("give a SUITE_DIR or --families (not both)")
+    report_md = out / "report.md"
+    if report_md.exists() and not force:
+        raise OutputExistsError(f"{report_md}: exists (use --force to overwrite it)")
+    out.mkdir(parents=True, exist_ok=True)
+    if families is not None:
+        fams = FAMILIES if families == "all" else _csv_list(families, FAMILIES, "family")
+        pairs = write_suite(out / "suite", fams, seeds)
+    else:
+        assert suite_dir is not None
+        pairs = read_suite(Path(suite_dir))
+        if not pairs:
+            raise InputError(
+                f"{suite_dir}: no suite here (expected AREA.params.yaml and AREA/*.yaml)"
+            )
+    jobs = [(str(p), str(s), t) for t in names for p, s in pairs]
+    rows: list[dict[str, Any]] = [{}] * len(jobs)
+    progress = None
+    if err_console.is_terminal:
+        from rich.progress import Progress
+
+        progress = Progress(console=err_console, transient=True)
+        task = progress.add_task("missions", total=len(jobs))
+        progress.start()
+    try:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = {pool.submit(run_mission, *job): k for k, job in enumerate(jobs)}
+            from concurrent.futures import as_completed
+
+            for fut in as_completed(futures):
+                rows[futures[fut]] = fut.result()
+                if progress is not None:
+                    progress.advance(task)
+    finally:
+        if progress is not None:
+            progress.stop()
+    default = DEFAULT_TRACKER if DEFAULT_TRACKER in names else names[0]
+    write_atomic(out / "missions.csv", csv_text(rows), force=True)
+    write_atomic(report_md, markdown(rows, names, default), force=True)
+    write_atomic(out / "missions.json", json.dumps(rows, indent=1) + "\n", force=True)
+    if examples:
+        write_atomic(out / "examples.png", _examples(pairs, default), force=True)
+    figures_table(
+        f"targets, tracker {default} ({sum(r['tracker'] == default for r in rows)} missions)",
+        [
+            (what, f"{got}  {'met' if ok else 'NOT MET'}")
+            for what, got, ok in targets([r for r in rows if r["tracker"] == default])
+        ],
+    )
+    console.print(
+        f"wrote {report_md}, {out / 'missions.csv'}"
+        + (f", {out / 'examples.png'}" if examples else "")
+    )
+
+
+def _examples(pairs: list[tuple[Path, Path]], tracker: str) -> bytes:
+    """One run per family (the first scenario of each on the first area), drawn in a grid."""
+    from zenomission.bench.report import grid_png
+    from zenomission.bench.runner import family_of
+    from zenomission.params import load_params
+    from zenomission.plot import run_png
+    from zenomission.sim.run import simulate
+    from zenomission.sim.scenario import require_scenario
+
+    seen: set[str] = set()
+    images = []
+    for params_path, scen_path in pairs:
+        fam = family_of(scen_path)
+        if fam in seen:
+            continue
+        seen.add(fam)
+        params = load_params(params_path).params
+        assert params is not None
+        scen, _ = require_scenario(scen_path)
+        images.append(
+            (
+                f"{fam} ({scen_path.parent.name})",
+                run_png(simulate(params, scen, TRACKERS[tracker]()), dpi=60),
+            )
+        )
+    return grid_png(images)
