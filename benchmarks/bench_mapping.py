@@ -42,13 +42,19 @@ def main() -> None:
     """Print both figures and their ratio."""
     lake = load_params(ROOT / "templates" / "laghetti_campo.yaml").params
     assert lake is not None
-    lat, lon, _ = ned2geodetic(np.array([0, 0, 1000, 1000]), np.array([0, 1000, 1000, 0]), 0.0, 43.7, 10.47)
+    lat, lon, _ = ned2geodetic(
+        np.array([0, 0, 1000, 1000]), np.array([0, 1000, 1000, 0]), 0.0, 43.7, 10.47
+    )
     big = WorkArea.from_vertices(list(zip(lat.tolist(), lon.tolist(), strict=True)))
     per_reading_us(lake.area, 2000)  # warm-up
     small_us = per_reading_us(lake.area)
     big_us = per_reading_us(big)
-    print(f"sample lake  {lake.area.grid_shape[0]} x {lake.area.grid_shape[1]} cells: {small_us:6.2f} us per reading")
-    print(f"1 km x 1 km  {big.grid_shape[0]} x {big.grid_shape[1]} cells: {big_us:6.2f} us per reading")
+    print(
+        f"sample lake  {lake.area.grid_shape[0]} x {lake.area.grid_shape[1]} cells: {small_us:6.2f} us per reading"
+    )
+    print(
+        f"1 km x 1 km  {big.grid_shape[0]} x {big.grid_shape[1]} cells: {big_us:6.2f} us per reading"
+    )
     print(f"ratio (1 km / lake): {big_us / small_us:.2f}")
 
 

@@ -115,7 +115,9 @@ def test_simulate_cli_writes_log_summary_plot(tmp_path: Path) -> None:
     assert records[1]["t"] == pytest.approx(0.1)
     assert any("event" in r and "upload" in r["event"] for r in records)
     assert "RUNNING" in {r["state"] for r in records}
-    assert records[0]["event"].endswith("upload 9 waypoints; start")  # one tick: IDLE -> READY -> RUNNING
+    assert records[0]["event"].endswith(
+        "upload 9 waypoints; start"
+    )  # one tick: IDLE -> READY -> RUNNING
     doc = json.loads(summ.read_text())
     for key in ("phase_durations_s", "path_length_m", "detection_t_s", "circumnavigation", "score"):
         assert key in doc

@@ -1,0 +1,102 @@
+"""The robust tracker's law, its waypoint geometry, and the safe return."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from shapely.geometry import LineString, Point
+
+from zenomission.params import Params
+from zenomission.planning.robust import arc_points, fit_rate, sliding_turn_rate
+from zenomission.route import Router
+
+LAW = {"level": 50.0, "omega_max": 0.35, "gamma": 0.2, "delta": 5.0, "eps": 1.0}
+
+
+def turn(c: float, c_dot: float, direction: int = 1) -> float:
+    return sliding_turn_rate(
+        c, c_dot, LAW["level"], direction, LAW["omega_max"], LAW["gamma"], LAW["delta"], LAW["eps"]
+    )
+
+
+def test_inside_and_rising_turns_away_from_the_patch() -> None:
+    # Patch on the right (direction +1): too high or rising -> turn left (negative).
+    assert turn(70.0, 0.0) < 0
+    assert turn(50.0, 3.0) < 0
+    # Too low and not rising -> turn right, towards the patch.
+    assert turn(30.0, 0.0) > 0
+    # The other way round the patch mirrors the command.
+    assert turn(70.0, 0.0, -1) == -turn(70.0, 0.0)
+
+
+def test_on_the_level_and_steady_goes_straight_and_saturates_far_from_it() -> None:
+    assert turn(50.0, 0.0) == 0.0
+    assert abs(turn(90.0, 5.0)) == LAW["omega_max"]
+    assert abs(turn(10.0, -5.0)) == LAW["omega_max"]
+
+
+@given(st.floats(0, 100), st.floats(-20, 20))
+@settings(max_examples=200, deadline=None)
+def test_turn_rate_is_bounded(c: float, c_dot: float) -> None:
+    assert abs(turn(c, c_dot)) <= LAW["omega_max"] + 1e-12
+
+
+def test_fit_rate_recovers_a_ramp_through_noise() -> None:
+    rng = np.random.default_rng(3)
+    t = np.arange(0, 2.0, 0.1)
+    c = 40.0 + 2.5 * t + rng.normal(0, 0.3, t.size)
+    value, slope = fit_rate(t, c)
+    assert abs(slope - 2.5) < 0.5 and abs(value - (40 + 2.5 * t[-1])) < 0.5
+
+
+@given(st.floats(-math.pi, math.pi), st.floats(-0.35, 0.35))
+@settings(max_examples=100, deadline=None)
+def test_arc_points_lie_on_the_commanded_arc(heading: float, omega: float) -> None:
+    pts = arc_points(10.0, 20.0, heading, omega, 0.5, (1.5, 3.0))
+    # Chord lengths never exceed the arc length, and are close to it for gentle turns.
+    for (x, y), d in zip(pts, (1.5, 3.0), strict=True):
+        chord = math.hypot(x - 10.0, y - 20.0)
+        assert chord <= d + 1e-9 and chord >= d * 0.8
+    if abs(omega) > 1e-3:
+        # Positive omega turns clockwise (to the right of the heading, towards +b from +a).
+        side = math.cos(heading) * (pts[1][1] - 20.0) - math.sin(heading) * (pts[1][0] - 10.0)
+        assert (side > 0) == (omega > 0)
+
+
+@given(st.floats(0.2, 0.8), st.floats(0.2, 0.8), st.floats(3.0, 10.0), st.floats(0.5, 3.0))
+@settings(max_examples=40, deadline=None)
+def test_routes_never_cross_the_grown_patch(
+    lake: Params, u: float, v: float, radius: float, margin: float
+) -> None:
+    verts = lake.area.vertices_local_m
+    centre = verts[0] + u * (verts[2] - verts[0]) + v * (verts[1] - verts[3]) * 0.3
+    patch = Point(centre).buffer(radius)
+    free = lake.area.inner(lake.border_clearance_m)
+    router = Router(free, patch, margin)
+    a = np.asarray(free.exterior.coords[0])
+    b = np.asarray(free.exterior.coords[2])
+    path = router.route(a, b)
+    if path is None:
+        return
+    for p, q in itertools.pairwise(path):
+        seg = LineString([p, q])
+        assert seg.distance(patch) >= margin - 1e-6
+        assert free.buffer(1e-3).covers(seg)
+
+
+def test_a_start_inside_the_margin_steps_out_first(lake: Params) -> None:
+    free = lake.area.inner(lake.border_clearance_m)
+    centre = np.asarray(free.centroid.coords[0])
+    patch = Point(centre).buffer(5.0)
+    router = Router(free, patch, 2.0)
+    start = centre + np.array([6.0, 0.0])  # 1 m from the patch: inside the 2 m margin
+    goal = np.asarray(free.exterior.coords[0])
+    path = router.route(start, goal)
+    assert path is not None
+    assert Point(path[1]).distance(patch) >= 2.0 - 1e-6
+    for p, q in itertools.pairwise(path):
+        assert LineString([p, q]).distance(patch) >= 2.0 - 1e-6
