@@ -20,6 +20,12 @@ def test_write_new_file_and_refuse_to_overwrite(tmp_path: Path) -> None:
     write_atomic(target, "two\n", force=True)
     assert target.read_text() == "two\n"
     assert [p.name for p in tmp_path.iterdir()] == ["out.txt"]  # no temp file left
+    import os
+    import stat
+
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE(target.stat().st_mode) == 0o666 & ~umask  # as open() would make it
 
 
 def test_missing_folder_is_an_input_error(tmp_path: Path) -> None:

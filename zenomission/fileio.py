@@ -29,6 +29,10 @@ def write_atomic(path: str | os.PathLike[str], data: str | bytes, force: bool = 
         raise InputError(f"{target}: folder {folder} does not exist")
     payload = data.encode("utf-8") if isinstance(data, str) else data
     fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
+    # mkstemp makes the file private (0600); give it the mode a plain open() would.
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp_name, 0o666 & ~umask)
     try:
         with os.fdopen(fd, "wb") as handle:
             handle.write(payload)

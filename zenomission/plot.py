@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import io
-from typing import TYPE_CHECKING
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from zenomission.area import LatLon
+from zenomission.mission import Mission
+
 if TYPE_CHECKING:
+    from zenomission.params import Params
     from zenomission.sim.run import RunResult
 
 PHASE_COLOURS = {
@@ -100,4 +105,171 @@ def run_png(result: RunResult, dpi: int = 110) -> bytes:
     ax.legend(loc="upper left", fontsize=9, framealpha=0.9)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+    return buf.getvalue()
+
+
+def _scale_bar(ax: Any, width_m: float) -> None:
+    """A scale bar of a round length in the lower right corner, and a north arrow."""
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    span = x1 - x0
+    length = next((v for v in (1, 2, 5, 10, 20, 50, 100, 200, 500, 1000) if v >= span / 10), 1000)
+    bx, by = x1 - span * 0.05 - length, y0 + (y1 - y0) * 0.05
+    ax.plot([bx, bx + length], [by, by], color="black", lw=5, solid_capstyle="butt")
+    ax.text(
+        bx + length / 2,
+        by + (y1 - y0) * 0.015,
+        f"{length} m",
+        ha="center",
+        va="bottom",
+        fontsize=13,
+        fontweight="bold",
+    )
+    ax.annotate(
+        "N",
+        xy=(x0 + span * 0.06, y1 - (y1 - y0) * 0.05),
+        xytext=(x0 + span * 0.06, y1 - (y1 - y0) * 0.16),
+        ha="center",
+        fontsize=15,
+        fontweight="bold",
+        arrowprops={"arrowstyle": "-|>", "lw": 2.5, "color": "black"},
+    )
+
+
+def mission_png(
+    mission: Mission | None,
+    params: Params | None = None,
+    typed_ll_deg: Sequence[LatLon] | None = None,
+    title: str = "",
+    size_px: tuple[int, int] = (1200, 1000),
+) -> bytes:
+    """A plan's picture, north up, axes in metres east/north of the first area vertex (or
+    the first waypoint): the work area with its vertices in canonical order (and, when the
+    file's order differs, that order in a warning colour), the circumscribed grid, the path
+    with direction arrows and waypoint names, launch and recovery points, a scale bar."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from zenomission.geo import geodetic2ned
+
+    fence = tuple(params.vertices_ll_deg) if params else (mission.fence_ll_deg if mission else ())
+    origin = (fence[0] if fence else mission.waypoints[0].ll) if mission is not None else fence[0]
+
+    def en(points: Sequence[LatLon]) -> np.ndarray:
+        if not points:
+            return np.zeros((0, 2))
+        lat = np.array([p[0] for p in points])
+        lon = np.array([p[1] for p in points])
+        n, e, _ = geodetic2ned(lat, lon, 0.0, *origin)
+        return np.column_stack([np.atleast_1d(e), np.atleast_1d(n)])
+
+    dpi = 100
+    fig = Figure(figsize=(size_px[0] / dpi, size_px[1] / dpi), dpi=dpi)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    if params is not None:
+        area = params.area
+        rows, cols = area.grid_shape
+        corners = [
+            (0, 0),
+            (rows * area.cell_m[0], 0),
+            (rows * area.cell_m[0], cols * area.cell_m[1]),
+            (0, cols * area.cell_m[1]),
+            (0, 0),
+        ]
+        n, e = area.frame.local2ned(
+            np.array([c[0] for c in corners]), np.array([c[1] for c in corners])
+        )
+        n0, e0, _ = geodetic2ned(origin[0], origin[1], 0.0, *area.frame.origin_ll_deg)
+        ax.plot(
+            e - float(e0),
+            n - float(n0),
+            color="grey",
+            lw=1.2,
+            ls=":",
+            label=f"grid {rows} x {cols} cells",
+        )
+    if fence:
+        f = en(fence)
+        ring = np.vstack([f, f[:1]])
+        ax.fill(ring[:, 0], ring[:, 1], color="#dff0ff", zorder=0)
+        ax.plot(ring[:, 0], ring[:, 1], color="black", lw=2.5, label="work area")
+        centre = f.mean(axis=0)
+        for i, p in enumerate(f):
+            off = (p - centre) / (np.linalg.norm(p - centre) + 1e-9) * 14
+            ax.annotate(
+                f"WP{i}",
+                p,
+                xytext=tuple(off),
+                textcoords="offset points",
+                fontsize=16,
+                fontweight="bold",
+                ha="center",
+                va="center",
+            )
+    if typed_ll_deg is not None and fence and list(typed_ll_deg) != list(fence):
+        t = en(list(typed_ll_deg))
+        ring = np.vstack([t, t[:1]])
+        ax.plot(
+            ring[:, 0], ring[:, 1], color="#ff7f00", lw=2.5, ls="--", label="order as typed (wrong)"
+        )
+        for i, p in enumerate(t):
+            ax.annotate(
+                f"typed {i}",
+                p,
+                xytext=(0, -22),
+                textcoords="offset points",
+                fontsize=12,
+                color="#d35400",
+                ha="center",
+            )
+    if mission is not None:
+        path = en([w.ll for w in mission.waypoints])
+        ax.plot(path[:, 0], path[:, 1], color="#1f5fbf", lw=2.2, label=f"path ({mission.pattern})")
+        if len(path) > 1:
+            mid = 0.5 * (path[1:] + path[:-1])
+            d = path[1:] - path[:-1]
+            ax.quiver(
+                mid[:, 0],
+                mid[:, 1],
+                d[:, 0],
+                d[:, 1],
+                angles="xy",
+                scale_units="xy",
+                scale=np.hypot(d[:, 0], d[:, 1]).max() / 6 + 1e-9,
+                width=0.006,
+                color="#1f5fbf",
+                zorder=5,
+            )
+        seen: dict[tuple[float, float], int] = {}
+        for w, p in zip(mission.waypoints, path, strict=True):
+            key = (round(float(p[0]), 1), round(float(p[1]), 1))
+            k = seen.get(key, 0)
+            seen[key] = k + 1
+            ax.plot(*p, "o", color="#1f5fbf", ms=6)
+            ax.annotate(
+                w.name,
+                p,
+                xytext=(8, 8 + 14 * k),
+                textcoords="offset points",
+                fontsize=12,
+                color="#0b3a80",
+            )
+        home = en([mission.home_ll_deg])[0]
+        rec = en([mission.recovery_ll_deg])[0]
+        ax.plot(*home, "^", color="green", ms=14, label="launch (home)")
+        ax.plot(*rec, "s", color="purple", ms=13, label="recovery")
+    ax.set_aspect("equal")
+    ax.margins(0.12)
+    ax.set_xlabel("east (m)", fontsize=13)
+    ax.set_ylabel("north (m)", fontsize=13)
+    ax.tick_params(labelsize=11)
+    ax.grid(alpha=0.25)
+    ax.legend(loc="best", fontsize=11, framealpha=0.9)
+    if title:
+        ax.set_title(title, fontsize=15, pad=14)
+    fig.canvas.draw()
+    _scale_bar(ax, 0)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
     return buf.getvalue()

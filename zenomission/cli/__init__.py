@@ -23,6 +23,9 @@ COMMANDS = {
     "backup": "backup",
     "simulate": "simulate",
     "bench": "bench",
+    "show": "show",
+    "convert": "convert",
+    "init": "init",
 }
 
 

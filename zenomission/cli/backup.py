@@ -10,7 +10,13 @@ from shapely.geometry import Polygon
 
 from zenomission.area import LatLon
 from zenomission.cli.console import console
-from zenomission.cli.options import load_or_exit, output_options, params_argument, start_option
+from zenomission.cli.options import (
+    load_or_exit,
+    output_options,
+    params_argument,
+    plot_option,
+    start_option,
+)
 from zenomission.cli.plan import check_start, write_and_report
 from zenomission.errors import InputError
 from zenomission.fileio import read_text
@@ -119,6 +125,7 @@ def _patch(
 )
 @start_option
 @output_options
+@plot_option
 def command(
     params_file: str,
     circle: tuple[float, float, float] | None,
@@ -128,6 +135,7 @@ def command(
     output: str,
     fmt: str | None,
     force: bool,
+    plot_file: str | None,
 ) -> None:
     """Build an offline circumnavigation around a known patch, then the way home.
 
@@ -151,5 +159,5 @@ def command(
     params = load_or_exit(params_file, allow_order=True)
     mission = backup(params, start, _patch(params, circle, geojson), margin_m)
     check_start(mission, start)
-    write_and_report(mission, params, output, fmt, force)
+    write_and_report(mission, params, output, fmt, force, plot_file)
     console.print(f"wrote {output}")

@@ -103,3 +103,12 @@ def load_or_exit(path: str, allow_order: bool) -> Params:
     if errors or result.params is None:
         sys.exit(1)
     return result.params
+
+
+plot_option = click.option(
+    "--plot",
+    "plot_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Also draw the work area and the path to this PNG (overwritten only with --force).",
+)

@@ -2,12 +2,21 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import click
 
 from zenomission.area import LatLon
 from zenomission.cli.console import console, duration_text, figures_table, warn
-from zenomission.cli.options import load_or_exit, output_options, params_argument, start_option
-from zenomission.errors import PlanningError
+from zenomission.cli.options import (
+    load_or_exit,
+    output_options,
+    params_argument,
+    plot_option,
+    start_option,
+)
+from zenomission.errors import OutputExistsError, PlanningError
+from zenomission.estimate import estimate_duration_s, model_text
 from zenomission.export import format_for
 from zenomission.fileio import write_atomic
 from zenomission.geo import distance_m
@@ -27,23 +36,46 @@ def check_start(mission: Mission, start: LatLon) -> None:
         )
 
 
-def write_and_report(
-    mission: Mission, params: Params, output: str, fmt: str | None, force: bool
+def write_plot(
+    plot_file: str | None, mission: Mission | None, params: Params, force: bool, title: str
 ) -> None:
-    """Write the mission in its format (atomically) and print its summary table."""
+    """Draw the plan (or the bare area) to ``plot_file`` if one was asked for."""
+    if plot_file:
+        from zenomission.plot import mission_png
+
+        write_atomic(
+            plot_file,
+            mission_png(mission, params, params.vertices_as_typed, title=title),
+            force=force,
+        )
+
+
+def write_and_report(
+    mission: Mission,
+    params: Params,
+    output: str,
+    fmt: str | None,
+    force: bool,
+    plot_file: str | None = None,
+) -> None:
+    """Write the mission in its format (atomically), its picture if asked, and print its summary."""
     exporter = format_for(output, fmt)
     text = exporter.render(mission)
     for w in mission.warnings:
         warn(w)
+    if plot_file and Path(plot_file).exists() and not force:
+        raise OutputExistsError(f"{plot_file}: exists (use --force to overwrite it)")
     write_atomic(output, text, force=force)
+    write_plot(plot_file, mission, params, force, f"{Path(params.source).name}: {mission.pattern}")
     f = mission_figures(mission, params)
     rows = [
         ("pattern", f["pattern"]),
         ("waypoints", f"{f['waypoints']}  ({' '.join(w.name for w in mission.waypoints)})"),
         ("path length", f"{f['length_m']:.1f} m"),
+        ("duration", f"{duration_text(estimate_duration_s(mission))} ({model_text()})"),
         (
-            "duration",
-            f"{duration_text(f['duration_s'])} at {f['speed_mps']:g} m/s (turns not counted)",
+            "duration, no turns",
+            f"{duration_text(f['duration_s'])} at {f['speed_mps']:g} m/s (length / speed)",
         ),
         ("longest leg", f"{f['longest_leg_m']:.1f} m"),
         ("coverage", f"{100 * f['coverage']:.1f} % of the area within r = {params.radius_m:g} m"),
@@ -70,6 +102,7 @@ def write_and_report(
     help="Transect spacing in metres (default 2 r); transects only.",
 )
 @output_options
+@plot_option
 def command(
     params_file: str,
     start: LatLon,
@@ -78,6 +111,7 @@ def command(
     output: str,
     fmt: str | None,
     force: bool,
+    plot_file: str | None,
 ) -> None:
     """Compute the exploration mission from the vehicle's launch position and export it.
 
@@ -98,5 +132,5 @@ def command(
     options = {"spacing_m": spacing_m} if pattern == "transects" else {}
     mission = plan_exploration(pattern, params, start, **options)
     check_start(mission, start)
-    write_and_report(mission, params, output, fmt, force)
+    write_and_report(mission, params, output, fmt, force, plot_file)
     console.print(f"wrote {output}")

@@ -80,6 +80,13 @@ def check_outputs(paths: list[str | None], force: bool) -> None:
     show_default=True,
     help="Simulated seconds before giving up.",
 )
+@click.option(
+    "--mission",
+    "mission_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Fly this plan file (from its home) instead of exploring: no detection.",
+)
 @force_option
 def command(
     params_file: str,
@@ -90,6 +97,7 @@ def command(
     summary_file: str | None,
     plot_file: str | None,
     max_time_s: float,
+    mission_file: str | None,
     force: bool,
 ) -> None:
     """Run a whole mission in closed loop: explore, detect, go round, return.
@@ -131,8 +139,23 @@ def command(
             bar.update(task, completed=t)
 
     try:
+        if mission_file:
+            from zenomission.export.readers import read_plan
+
+            _replay, _ = read_plan(mission_file)
+        replay = None
+        if mission_file:
+            from zenomission.export.readers import read_plan
+
+            replay, _ = read_plan(mission_file)
         result = simulate(
-            params, scen, TRACKERS[tracker](), seed=seed, max_time_s=max_time_s, progress=progress
+            params,
+            scen,
+            TRACKERS[tracker](),
+            seed=seed,
+            max_time_s=max_time_s,
+            progress=progress,
+            replay=replay,
         )
     finally:
         if progress is not None:

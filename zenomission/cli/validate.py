@@ -9,7 +9,7 @@ from typing import Any
 import click
 
 from zenomission.cli.console import console, duration_text, figures_table, print_problems
-from zenomission.cli.options import params_argument
+from zenomission.cli.options import force_option, params_argument, plot_option
 from zenomission.params import Params, load_params
 from zenomission.patterns import plan_exploration
 from zenomission.summary import area_figures, mission_figures
@@ -37,10 +37,12 @@ def exploration_figures(params: Params) -> dict[str, Any]:
 
 @click.command("validate")
 @params_argument
+@plot_option
+@force_option
 @click.option(
     "--json", "as_json", is_flag=True, help="Print one JSON object (problems, warnings, figures)."
 )
-def command(params_file: str, as_json: bool) -> None:
+def command(params_file: str, as_json: bool, plot_file: str | None, force: bool) -> None:
     """Check a parameter file: keys, values, and the work area's geometry and vertex order.
 
     Exit status 0 when the file is usable (warnings allowed), 1 when it is not. Every
@@ -55,6 +57,23 @@ def command(params_file: str, as_json: bool) -> None:
     """
     result = load_params(params_file)
     errors = result.errors()
+    if plot_file and result.params is not None:
+        from zenomission.cli.plan import write_plot
+
+        mission = (
+            None
+            if errors
+            else plan_exploration(
+                "clessidra-rombo", result.params, result.params.vertices_ll_deg[0]
+            )
+        )
+        write_plot(
+            plot_file,
+            mission,
+            result.params,
+            force,
+            f"{params_file}" + (" - vertex order as typed is WRONG" if errors else ""),
+        )
     figures: dict[str, Any] = {}
     if result.params is not None and not errors:
         figures = area_figures(result.params) | exploration_figures(result.params)

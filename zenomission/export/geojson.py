@@ -24,16 +24,18 @@ def _feature(role: str, geometry: dict[str, Any], **props: Any) -> dict[str, Any
 
 def render(mission: Mission) -> str:
     """The mission as GeoJSON text ([lon, lat] degrees; depth m, speed m/s in properties)."""
-    ring = [_lonlat(p) for p in mission.fence_ll_deg]
-    ring.append(ring[0])
-    features = [
-        _feature("work_area", {"type": "Polygon", "coordinates": [ring]}),
+    features = []
+    if mission.fence_ll_deg:
+        ring = [_lonlat(p) for p in mission.fence_ll_deg]
+        ring.append(ring[0])
+        features.append(_feature("work_area", {"type": "Polygon", "coordinates": [ring]}))
+    features.append(
         _feature(
             "path",
             {"type": "LineString", "coordinates": [_lonlat(w.ll) for w in mission.waypoints]},
             pattern=mission.pattern,
-        ),
-    ]
+        )
+    )
     for i, w in enumerate(mission.waypoints):
         features.append(
             _feature(

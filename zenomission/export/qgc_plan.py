@@ -59,7 +59,9 @@ def render(mission: Mission) -> str:
                     "polygon": [[lat, lon] for lat, lon in mission.fence_ll_deg],
                     "version": 1,
                 }
-            ],
+            ]
+            if mission.fence_ll_deg
+            else [],
             "version": 2,
         },
         "groundStation": "zenomission",

@@ -120,6 +120,7 @@ class Planner:
         link: Link,
         log: Callable[[float, str], None],
         silence_s: float = 2.0,
+        replay: Sequence[Waypoint] | None = None,
     ) -> None:
         self.params = params
         self.area = params.area
@@ -144,6 +145,8 @@ class Planner:
         self.inspect_period_s = 0.5
         self.next_inspection_t = 0.0
         self.known_patches: BaseGeometry = Polygon()
+        #: A fixed mission to fly instead of exploring (``simulate --mission``): no detection.
+        self.replay = tuple(replay) if replay else None
         #: Every patch gone round, as estimated (Local m).
         self.patches: BaseGeometry = Polygon()
         #: The last readings: (t s, c percent, a m, b m), newest last.
@@ -215,6 +218,7 @@ class Planner:
             and not self.silent
             and not self.sequencer.busy
             and self.exploration
+            and not self.replay
             and self.t_s >= self.next_inspection_t
         ):
             self.next_inspection_t = self.t_s + self.inspect_period_s
@@ -248,6 +252,10 @@ class Planner:
             self.event(f"link silence: no navigation for {self.silence_s:g} s, holding the plan")
         if self.silent or self.nav is None or self.phase == "done":
             return
+        if not self.exploration and self.replay:
+            self.exploration = self.replay
+            self.sequencer.replace(self.exploration)
+            self.event(f"replaying a plan of {len(self.replay)} waypoints")
         if not self.exploration:
             start = self.fast.ned2ll(*self.fast.local2ned(*self.pos_local))
             self.exploration = clessidra_rombo(
@@ -261,7 +269,10 @@ class Planner:
         self._mission_completed()
 
     def _mission_completed(self) -> None:
-        if self.phase == "explore":
+        if self.phase == "explore" and self.replay:
+            self.outcome.finished = True
+            self.set_phase("done", "plan replayed")
+        elif self.phase == "explore":
             if self.tracker.sweep_unvisited and not self.swept:
                 self.swept = True
                 sweep = self.unvisited_sweep()

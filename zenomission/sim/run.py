@@ -8,6 +8,7 @@ integrated between events. One log record per sensor sample.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -16,6 +17,7 @@ import numpy as np
 
 from zenomission.geo import FastFrame, ned2geodetic
 from zenomission.link.inprocess import InProcessLink
+from zenomission.mission import Mission
 from zenomission.params import Params
 from zenomission.planning.planner import Planner, Tracker
 from zenomission.sim.field import Field
@@ -87,17 +89,23 @@ def simulate(
     seed: int | None = None,
     max_time_s: float = 7200.0,
     progress: Callable[[float], None] | None = None,
+    replay: Mission | None = None,
 ) -> RunResult:
     """Run one mission in closed loop until the planner is done or ``max_time_s`` (s).
 
-    ``seed`` overrides the scenario's; it seeds every random draw (sensor noise).
+    ``seed`` overrides the scenario's; it seeds every random draw (sensor noise). With
+    ``replay`` the planner flies that mission, from its home, instead of exploring.
     """
     run_seed = scenario.seed if seed is None else seed
     rng = np.random.default_rng(run_seed)
     fast = FastFrame(params.area.frame)
-    start_ll = scenario.start_ll_deg or params.recovery_ll_deg
+    start_ll = replay.home_ll_deg if replay else (scenario.start_ll_deg or params.recovery_ll_deg)
     n0, e0 = fast.ll2ned(*start_ll)
-    vehicle = Vehicle(fast.ll2ned, n0, e0, yaw_rad=0.0, model=VehicleModel())
+    yaw0 = 0.0
+    if replay:  # at rest facing the first waypoint, as the estimate assumes
+        n1, e1 = fast.ll2ned(*replay.waypoints[0].ll)
+        yaw0 = math.atan2(e1 - e0, n1 - n0)
+    vehicle = Vehicle(fast.ll2ned, n0, e0, yaw_rad=yaw0, model=VehicleModel())
     world = Field.from_scenario(scenario, fast)
     sensor = Sensor(
         world,
@@ -115,7 +123,7 @@ def simulate(
         result.event_list.append((t_s, text))
 
     link = _LoggingLink(InProcessLink(vehicle), log, lambda: planner.t_s)
-    planner = Planner(params, tracker, link, log)
+    planner = Planner(params, tracker, link, log, replay=replay.waypoints if replay else None)
     result.planner = planner
     vehicle.on_reached = lambda i: log(planner.t_s, f"reached waypoint {i}")
     silence = sorted(scenario.nav_silence)
