@@ -26,6 +26,9 @@ COMMANDS = {
     "show": "show",
     "convert": "convert",
     "init": "init",
+    "sitl": "sitl",
+    "fly": "fly",
+    "upload": "upload",
 }
 
 

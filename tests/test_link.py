@@ -1,0 +1,276 @@
+"""MAVLink: fly and upload against sitl over UDP loopback, MAVProxy as a real ground station,
+and 20 % loss of the stub's incoming mission messages. Every process started here is
+stopped here, bounded in time, on 127.0.0.1 only."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, run_cli
+from zenomission.export.readers import read_plan
+from zenomission.geo import distance_m
+
+LAKE = "templates/laghetti_campo.yaml"
+ROUND = "templates/scenarios/round.yaml"
+
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@contextlib.contextmanager
+def sitl(port: int, *extra: str, speedup: str = "20") -> Iterator[subprocess.Popen[str]]:
+    """``zenomission sitl`` on 127.0.0.1:port, stopped (then killed) on the way out."""
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "zenomission",
+            "sitl",
+            LAKE,
+            "--scenario",
+            ROUND,
+            "--listen",
+            f"udpin:127.0.0.1:{port}",
+            "--speedup",
+            speedup,
+            *extra,
+        ],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        yield proc
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=10)
+
+
+def _path(log: Path) -> np.ndarray:
+    recs = [json.loads(line) for line in log.read_text().splitlines()]
+    return np.array([(r["lat"], r["lon"]) for r in recs]), [r["phase"] for r in recs]
+
+
+def _phases(phases: list[str]) -> list[str]:
+    out: list[str] = []
+    for p in phases:
+        if not out or out[-1] != p:
+            out.append(p)
+    return out
+
+
+def test_fly_against_sitl_completes_the_same_mission_as_simulate(tmp_path: Path) -> None:
+    port = free_port()
+    fly_log = tmp_path / "fly.jsonl"
+    with sitl(port):
+        proc = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "zenomission",
+                "fly",
+                LAKE,
+                "--connect",
+                f"udpout:127.0.0.1:{port}",
+                "--tracker",
+                "backup",
+                "--log",
+                str(fly_log),
+                "--connect-timeout",
+                "20",
+            ],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=240,
+            check=False,
+        )
+    assert proc.returncode == 0, proc.stderr
+    sim_log = tmp_path / "sim.jsonl"
+    assert (
+        run_cli(
+            "simulate", LAKE, "--scenario", ROUND, "--tracker", "backup", "--log", str(sim_log)
+        ).returncode
+        == 0
+    )
+    fly_path, fly_phases = _path(fly_log)
+    sim_path, sim_phases = _path(sim_log)
+    assert _phases(fly_phases) == _phases(sim_phases)
+    assert "fly: phase done" in proc.stdout
+    # Every point flown is within a few metres of the simulated path.
+    gaps = [min(distance_m(tuple(p), tuple(q)) for q in sim_path[::5]) for p in fly_path[::25]]
+    assert np.percentile(gaps, 95) < 5.0
+
+
+def test_upload_with_20_percent_loss_then_read_back(tmp_path: Path) -> None:
+    port = free_port()
+    with sitl(port, "--drop-mission", "0.2", speedup="5") as server:
+        proc = run_cli(
+            "upload",
+            "plans/laghetti_campo_from_V2.plan",
+            "--connect",
+            f"udpout:127.0.0.1:{port}",
+            "--start",
+        )
+        assert proc.returncode == 0, proc.stderr
+        for kind, n in (("MISSION", 11), ("FENCE", 4), ("RALLY", 1)):
+            assert f"{kind}: {n} items uploaded and confirmed" in proc.stdout
+        assert "mission started" in proc.stdout
+        server.terminate()
+        out, _ = server.communicate(timeout=10)
+    assert "MISSION uploaded: 11 items" in out
+
+
+def test_upload_refused_item_is_exit_1(tmp_path: Path) -> None:
+    bad = tmp_path / "above.waypoints"
+    text = (ROOT / "plans" / "laghetti_campo_from_V2.waypoints").read_text().splitlines()
+    fields = text[3].split("\t")
+    fields[10] = "2.000000"  # a positive altitude in frame 3: above the surface, underwater
+    text[3] = "\t".join(fields)
+    bad.write_text("\n".join(text) + "\n")
+    mission, _ = read_plan(bad)
+    port = free_port()
+    with sitl(port, speedup="5"):
+        # Send the positive altitude through the protocol directly: the stub must refuse it.
+        from zenomission.link.gcs import GroundLink, LinkError
+        from zenomission.link.mav import mission_items
+
+        ground = GroundLink(f"udpout:127.0.0.1:{port}")
+        ground.wait_heartbeat(20)
+        items = mission_items(mission)
+        items[3] = items[3]._replace(z=2.0)
+        with pytest.raises(LinkError, match="INVALID_PARAM7"):
+            ground.upload_items(items)
+
+
+def test_fly_with_20_percent_loss_still_completes(tmp_path: Path) -> None:
+    port = free_port()
+    log = tmp_path / "fly.jsonl"
+    with sitl(port, "--drop-mission", "0.2"):
+        proc = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "zenomission",
+                "fly",
+                LAKE,
+                "--connect",
+                f"udpout:127.0.0.1:{port}",
+                "--tracker",
+                "backup",
+                "--log",
+                str(log),
+                "--connect-timeout",
+                "20",
+            ],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=300,
+            check=False,
+        )
+    assert proc.returncode == 0, proc.stderr
+    _, phases = _path(log)
+    assert "fly: phase done" in proc.stdout and "circumnavigate" in phases
+
+
+@pytest.mark.skipif(
+    shutil.which("mavproxy.py") is None and not os.environ.get("CI"),
+    reason="MAVProxy is not installed (.ci/run installs it)",
+)
+def test_mavproxy_drives_sitl(tmp_path: Path) -> None:
+    """MAVProxy loads a plan's .waypoints, uploads it, saves it back, starts, pauses, resumes."""
+    assert shutil.which("mavproxy.py"), "MAVProxy must be installed in CI"
+    made = tmp_path / "plan.waypoints"
+    assert run_cli("plan", LAKE, "--start", "43.70600,10.47500", "-o", str(made)).returncode == 0
+    saved = tmp_path / "saved.waypoints"
+    port = free_port()
+    with sitl(port, speedup="50") as server:
+        mav = subprocess.Popen(
+            [
+                "mavproxy.py",
+                f"--master=udpout:127.0.0.1:{port}",
+                f"--state-basedir={tmp_path}",
+                "--default-modules=log,wp,cmdlong,mode,misc,link",
+                "--target-system=1",
+            ],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            cwd=tmp_path,
+        )
+        assert mav.stdin is not None and mav.stdout is not None
+        os.set_blocking(mav.stdout.fileno(), False)
+        seen = ""
+
+        def until(text: str, timeout: float = 30.0) -> None:
+            nonlocal seen
+            deadline = time.monotonic() + timeout
+            while text not in seen:
+                assert time.monotonic() < deadline, (
+                    f"MAVProxy never said {text!r}; it said:\n{seen[-2000:]}"
+                )
+                chunk = mav.stdout.read() if mav.stdout else b""
+                seen += (chunk or b"").decode(errors="replace")
+                time.sleep(0.05)
+
+        def say(cmd: str) -> None:
+            assert mav.stdin is not None
+            mav.stdin.write((cmd + "\n").encode())
+            mav.stdin.flush()
+
+        try:
+            until("Detected vehicle")
+            say(f"wp load {made}")
+            until("Got MISSION_ACK: TYPE_MISSION: ACCEPTED")
+            say(f"wp save {saved}")
+            until("Saved 11 waypoints")
+            say("long MISSION_START 0 0")
+            until("MISSION_START: ACCEPTED")
+            say("pause")
+            until("DO_PAUSE_CONTINUE: ACCEPTED")
+            say("resume")
+            seen_before = seen.count("DO_PAUSE_CONTINUE: ACCEPTED")
+            deadline = time.monotonic() + 30
+            while seen.count("DO_PAUSE_CONTINUE: ACCEPTED") <= seen_before:
+                assert time.monotonic() < deadline
+                seen += (mav.stdout.read() or b"").decode(errors="replace")
+                time.sleep(0.05)
+            # The mission finishes: the last item becomes current, then COMPLETED (shown as
+            # GUIDED, see CUSTOM_MODES).
+            until("waypoint 10", timeout=60)
+            until("Mode GUIDED", timeout=60)
+        finally:
+            mav.stdin.close()
+            try:
+                mav.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                mav.kill()
+                mav.wait(timeout=10)
+        server.terminate()
+    a = [ln.split("\t") for ln in made.read_text().splitlines()[1:]]
+    b = [ln.split("\t") for ln in saved.read_text().splitlines()[1:]]
+    assert len(a) == len(b) == 11
+    for x, y in zip(a, b, strict=True):
+        assert x[3] == y[3]  # command
+        assert abs(float(x[8]) - float(y[8])) < 2e-6 and abs(float(x[9]) - float(y[9])) < 2e-6

@@ -1,0 +1,122 @@
+"""``zenomission fly``: the online planner as a ground station for a MAVLink vehicle."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import click
+
+from zenomission.cli.console import console, err_console, print_problems
+from zenomission.cli.options import force_option, load_or_exit, params_argument
+from zenomission.cli.simulate import check_outputs
+from zenomission.fileio import write_atomic
+from zenomission.planning.trackers import DEFAULT_TRACKER, TRACKERS
+from zenomission.sim.scenario import load_scenario
+
+
+@click.command("fly")
+@params_argument
+@click.option(
+    "--connect",
+    "url",
+    required=True,
+    help="pymavlink URL of the vehicle, e.g. udpout:127.0.0.1:14550.",
+)
+@click.option(
+    "--scenario",
+    "scenario_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Virtual sensor on this scenario's field (for a vehicle without the sensor).",
+)
+@click.option(
+    "--tracker",
+    type=click.Choice(sorted(TRACKERS)),
+    default=DEFAULT_TRACKER,
+    show_default=True,
+    help="Circumnavigation strategy.",
+)
+@click.option(
+    "--log",
+    "log_file",
+    type=click.Path(dir_okay=False),
+    required=True,
+    help="JSON Lines log, the same records as simulate's.",
+)
+@click.option(
+    "--summary",
+    "summary_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Summary JSON (scored when --scenario is given).",
+)
+@click.option(
+    "--max-time",
+    "max_time_s",
+    type=click.FloatRange(min=1.0),
+    default=7200.0,
+    show_default=True,
+    help="Vehicle seconds before giving up.",
+)
+@click.option(
+    "--connect-timeout",
+    "connect_timeout_s",
+    type=click.FloatRange(min=1.0),
+    default=30.0,
+    show_default=True,
+    help="Seconds to wait for the vehicle's first heartbeat.",
+)
+@force_option
+def command(
+    params_file: str,
+    url: str,
+    scenario_file: str | None,
+    tracker: str,
+    log_file: str,
+    summary_file: str | None,
+    max_time_s: float,
+    connect_timeout_s: float,
+    force: bool,
+) -> None:
+    """Drive a MAVLink vehicle with the online planner: wait for its heartbeat, upload,
+    start, pause and clear missions, read position and readings, and log as simulate does.
+    Ctrl-C pauses the vehicle and writes the log.
+
+    \b
+    Example (two terminals):
+      zenomission sitl templates/laghetti_campo.yaml --scenario templates/scenarios/round.yaml --speedup 10
+      zenomission fly templates/laghetti_campo.yaml --connect udpout:127.0.0.1:14550 --log fly.jsonl
+    """
+    from zenomission.link.fly import fly, pause_vehicle
+    from zenomission.sim.score import summary
+
+    check_outputs([log_file, summary_file], force)
+    params = load_or_exit(params_file, allow_order=True)
+    scen = None
+    if scenario_file:
+        scen, problems = load_scenario(scenario_file)
+        print_problems(problems)
+        if scen is None:
+            sys.exit(1)
+    say = lambda text: err_console.print(text, markup=False, highlight=False)  # noqa: E731
+    interrupted = {"flag": False}
+    try:
+        result = fly(
+            params,
+            url,
+            TRACKERS[tracker](),
+            scen,
+            max_time_s,
+            connect_timeout_s,
+            say,
+            stop=lambda: interrupted["flag"],
+        )
+    except KeyboardInterrupt:
+        say("fly: interrupted: pausing the vehicle")
+        pause_vehicle(url)
+        sys.exit(130)
+    write_atomic(log_file, "\n".join(result.log_lines()) + "\n", force=force)
+    if summary_file:
+        write_atomic(summary_file, json.dumps(summary(result), indent=2) + "\n", force=force)
+    console.print(f"fly: phase {result.planner.phase if result.planner else '-'}; wrote {log_file}")
