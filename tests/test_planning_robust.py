@@ -98,5 +98,5 @@ def test_a_start_inside_the_margin_steps_out_first(lake: Params) -> None:
     path = router.route(start, goal)
     assert path is not None
     assert Point(path[1]).distance(patch) >= 2.0 - 1e-6
-    for p, q in itertools.pairwise(path):
+    for p, q in itertools.pairwise(path[1:]):
         assert LineString([p, q]).distance(patch) >= 2.0 - 1e-6
