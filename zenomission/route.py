@@ -11,6 +11,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+import shapely
 from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import nearest_points
@@ -55,27 +56,44 @@ class Router:
         seg: BaseGeometry = LineString([a, b]) if np.hypot(*(b - a)) > 1e-9 else Point(a)
         return bool(self.free_tol.covers(seg) and seg.distance(self.patch) >= self.margin_m - 1e-6)
 
-    def escape(self, a: FloatArray) -> FloatArray:
-        """``a`` itself, or, if it lies within the margin of the patch, the nearest point
-        just outside the margin (inside the free polygon): where a route may start."""
+    def escape_points(self, a: FloatArray) -> list[FloatArray]:
+        """``[a]`` itself, or, if it lies within the margin of the patch, points just outside
+        the margin (inside the free polygon), nearest first: where a route may start."""
         if self.patch.is_empty or Point(a).distance(self.patch) >= self.margin_m - 1e-6:
-            return a
+            return [a]
         ring = self.patch.buffer(self.margin_m + 0.2, quad_segs=8).boundary.intersection(self.free)
         if ring.is_empty:
-            return a
-        q = nearest_points(ring, Point(a))[0]
-        return np.array([q.x, q.y])
+            return [a]
+        pts = []
+        for part in getattr(ring, "geoms", [ring]):
+            if part.length == 0:
+                continue
+            n = max(2, int(part.length))
+            pts += [
+                np.array(c)
+                for c in shapely.get_coordinates(
+                    shapely.line_interpolate_point(part, np.linspace(0, part.length, n))
+                )
+            ]
+        pts.sort(key=lambda p: float(np.hypot(*(p - a))))
+        return pts[:24] or [a]
 
     def route(self, a: FloatArray, b: FloatArray) -> list[FloatArray] | None:
         """Points from a to b (both included), or None if no such path exists.
 
         A start within the margin (a vehicle that has just gone round the patch) first
-        steps out to the nearest point outside it.
+        steps out to the nearest point outside it from which b can be reached.
         """
-        out = self.escape(a)
-        if out is not a:
-            rest = self.route(out, b)
-            return None if rest is None else [a, *rest]
+        starts = self.escape_points(a)
+        if len(starts) > 1 or starts[0] is not a:
+            for out in starts:
+                rest = self._route(out, b)
+                if rest is not None:
+                    return [a, *rest]
+            return None
+        return self._route(a, b)
+
+    def _route(self, a: FloatArray, b: FloatArray) -> list[FloatArray] | None:
         if self.clear(a, b):
             return [a, b]
         pts = [a, b, *self.nodes]

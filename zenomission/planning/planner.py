@@ -453,21 +453,30 @@ class Planner:
     def safe_return(self) -> list[tuple[float, float]]:
         """Shortest path to the recovery point that keeps RETURN_MARGIN_M from every cell the
         map holds at or above soglia, inside the area shrunk by border_clearance."""
-        free = self.area.inner(self.params.border_clearance_m)
         rec = self.area.to_local(self.params.recovery_ll_deg)
         obstacle = unary_union([self.patches, self.patch_region()])
         here = np.array(self.pos_local)
-        entry = into(free, rec)
-        margin = RETURN_MARGIN_M
-        router = Router(free, obstacle, margin)
-        # Start from the vehicle's position, or from the nearest free point if it is in the margin.
-        path = router.route(into(free, here), entry)
-        if path is None:
-            router = Router(free, obstacle, margin / 2)
-            path = router.route(into(free, here), entry)
+        path = None
+        # Tighter and tighter: the full margin inside the clearance first; a vehicle in a
+        # pocket between a patch and the border may need to hug both to get out.
+        clearance = self.params.border_clearance_m
+        for margin, clear in (
+            (RETURN_MARGIN_M, clearance),
+            (1.0, clearance),
+            (0.3, clearance),
+            (0.3, min(0.2, clearance)),
+        ):
+            free = self.area.inner(clear)
+            path = Router(free, obstacle, margin).route(into(free, here), into(free, rec))
+            if path is not None:
+                if margin < RETURN_MARGIN_M:
+                    self.event(
+                        f"return keeps only {margin:g} m from the patch ({clear:g} m from the border): no wider way"
+                    )
+                break
         if path is None:
             self.event("no return path keeps clear of the patch: going straight")
-            path = [here, entry]
+            path = [here, into(self.area.inner(clearance), rec)]
         pts = [(float(p[0]), float(p[1])) for p in path[1:]]
         if math.dist(pts[-1], (float(rec[0]), float(rec[1]))) > 0.01:
             pts.append((float(rec[0]), float(rec[1])))

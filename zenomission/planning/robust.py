@@ -27,8 +27,10 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from shapely.geometry import Point, Polygon
+import shapely
+from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
+from shapely.ops import split
 from shapely.validation import make_valid
 
 from zenomission.planning.planner import Finished, Fly, Lost, Planner, Step
@@ -187,23 +189,19 @@ class RobustTracker:
             planner.event(
                 "work-area border reached: turning back to follow the contour the other way"
             )
-        # Turn back towards where the vehicle was a few seconds ago (inside, on the track).
-        back = (
-            self.history[-40]
-            if len(self.history) >= 40
-            else (self.history[0] if self.history else planner.pos_local)
-        )
+        # Turn back along the track just flown (it is outside the patch): a straight line to
+        # where the vehicle was would cut the curve, into the patch.
+        back = [self.history[-k] for k in (6, 12, 18, 24, 30) if len(self.history) >= k]
         here = planner.pos_local
-        if math.dist(back, here) < 1.5:
+        if not back or math.dist(back[-1], here) < 1.5:
             inner = planner.area.inner(planner.params.border_clearance_m)
             centre = inner.representative_point()
             d = math.dist((centre.x, centre.y), here)
-            back = (
-                here[0] + 2.0 * (centre.x - here[0]) / d,
-                here[1] + 2.0 * (centre.y - here[1]) / d,
-            )
+            back = [
+                (here[0] + 2.0 * (centre.x - here[0]) / d, here[1] + 2.0 * (centre.y - here[1]) / d)
+            ]
         self.turning_back = True
-        return Fly((back,), "reverse", "turn back at the border")
+        return Fly(tuple(back), "reverse", "turn back at the border")
 
     def update(self, planner: Planner) -> Step | None:
         """After each reading: book-keeping, termination checks, re-planning when due."""
@@ -257,12 +255,56 @@ class RobustTracker:
         return bool(np.any(near & full & far))
 
     def patch_estimate(self, planner: Planner) -> BaseGeometry:
-        """The region enclosed by the track flown round the patch (Local m): the patch lies in it."""
+        """The region the track flown round the patch encloses (Local m): the patch lies in it.
+
+        A closed loop encloses it by itself. An arc from border to border (a patch at the
+        border) encloses it together with the border: the area is cut along the arc, both
+        ends extended across the border, and the piece whose map readings are highest is
+        the patch's side.
+        """
         pts = [p for p, _, _ in self.loop]
         if len(pts) < 3:
             return Polygon()
-        poly = make_valid(Polygon(pts))
-        return poly if poly.area > 0 else Polygon()
+        if self.border_hits == 0:
+            poly = make_valid(Polygon(pts))
+            return poly if poly.area > 0 else Polygon()
+        return self._arc_side(planner, pts)
+
+    def _arc_side(self, planner: Planner, pts: list[tuple[float, float]]) -> BaseGeometry:
+        arr = np.asarray(pts)
+        reach = max(planner.area.extent_m)
+
+        def extend(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+            d = a - b
+            norm = float(np.hypot(*d))
+            return a + d / norm * reach if norm > 1e-9 else a
+
+        line = LineString(
+            np.vstack(
+                [
+                    extend(arr[0], arr[min(5, len(arr) - 1)]),
+                    arr,
+                    extend(arr[-1], arr[max(-6, -len(arr))]),
+                ]
+            )
+        )
+        pieces = [g for g in getattr(split(planner.area.polygon, line), "geoms", []) if g.area > 0]
+        if len(pieces) < 2:
+            poly = make_valid(Polygon(pts))
+            return poly if poly.area > 0 else Polygon()
+        maps = planner.maps
+        virtual = maps.virtual
+        best, best_score = pieces[0], -1.0
+        for piece in pieces:
+            cells = np.argwhere(virtual >= 0)
+            centres = (cells + 0.5) * np.array([maps.cell_a, maps.cell_b])
+            inside = shapely.contains_xy(piece, centres[:, 0], centres[:, 1])
+            score = (
+                float(virtual[cells[inside, 0], cells[inside, 1]].mean()) if inside.any() else 0.0
+            )
+            if score > best_score:
+                best, best_score = piece, score
+        return best
 
     def next(self, planner: Planner) -> Step:
         """The short list ran out (or the turn-back was reached): plan again."""
