@@ -116,7 +116,9 @@ def test_fly_against_sitl_completes_the_same_mission_as_simulate(tmp_path: Path)
     fly_path, fly_phases = _path(fly_log)
     sim_path, sim_phases = _path(sim_log)
     # The last record may or may not come after the final "done": compare what comes before.
-    assert [p for p in _phases(fly_phases) if p != "done"] == [p for p in _phases(sim_phases) if p != "done"]
+    assert [p for p in _phases(fly_phases) if p != "done"] == [
+        p for p in _phases(sim_phases) if p != "done"
+    ]
     assert "fly: phase done" in proc.stdout
     # Every point flown is within a few metres of the simulated path.
     gaps = [min(distance_m(tuple(p), tuple(q)) for q in sim_path[::5]) for p in fly_path[::25]]
