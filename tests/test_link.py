@@ -82,7 +82,7 @@ def _phases(phases: list[str]) -> list[str]:
 def test_fly_against_sitl_completes_the_same_mission_as_simulate(tmp_path: Path) -> None:
     port = free_port()
     fly_log = tmp_path / "fly.jsonl"
-    with sitl(port):
+    with sitl(port, speedup="10"):
         proc = subprocess.run(
             [
                 sys.executable,
@@ -169,7 +169,7 @@ def test_upload_refused_item_is_exit_1(tmp_path: Path) -> None:
 def test_fly_with_20_percent_loss_still_completes(tmp_path: Path) -> None:
     port = free_port()
     log = tmp_path / "fly.jsonl"
-    with sitl(port, "--drop-mission", "0.2"):
+    with sitl(port, "--drop-mission", "0.2", speedup="10"):
         proc = subprocess.run(
             [
                 sys.executable,

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import json
-from typing import Any
-
 import click
 from shapely.geometry import Polygon
 
@@ -19,6 +16,7 @@ from zenomission.cli.options import (
 )
 from zenomission.cli.plan import check_start, write_and_report
 from zenomission.errors import InputError
+from zenomission.export.readers import geojson_polygon
 from zenomission.fileio import read_text
 from zenomission.params import Params
 from zenomission.patterns.backup import backup, patch_from_circle, patch_from_ll
@@ -48,46 +46,10 @@ class PatchCircle(click.ParamType):
 
 
 def read_patch_geojson(path: str) -> list[LatLon]:
-    """The exterior ring (lat, lon deg) of the one Polygon in a GeoJSON file.
-
-    Accepts a Polygon geometry, a Feature with one, or a FeatureCollection with exactly
-    one Polygon feature. GeoJSON coordinates are [lon, lat].
-    """
-    text = read_text(path)
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{path}:{exc.lineno}: not valid JSON ({exc.msg})") from None
-    polygons: list[Any] = []
-
-    def collect(obj: object) -> None:
-        if not isinstance(obj, dict):
-            return
-        kind = obj.get("type")
-        if kind == "Polygon":
-            polygons.append(obj.get("coordinates"))
-        elif kind == "Feature":
-            collect(obj.get("geometry"))
-        elif kind == "FeatureCollection":
-            for feat in obj.get("features") or []:
-                collect(feat)
-
-    collect(doc)
-    if len(polygons) != 1:
-        raise InputError(
-            f"{path}: holds {len(polygons)} Polygon(s); expected exactly one patch polygon"
-        )
-    coords = polygons[0]
-    try:
-        ring = [(float(p[1]), float(p[0])) for p in coords[0]]
-    except (TypeError, ValueError, IndexError):
-        raise InputError(
-            f"{path}: the polygon's coordinates are not [[lon, lat], ...] numbers"
-        ) from None
-    if len(ring) < 4 or any(not (-90 <= lat <= 90 and -180 <= lon <= 180) for lat, lon in ring):
-        raise InputError(
-            f"{path}: the polygon needs at least 3 distinct [lon, lat] points in range"
-        )
+    """The exterior ring (lat, lon deg) of the one patch Polygon of a GeoJSON file."""
+    ring = geojson_polygon(read_text(path), path, "patch polygon")
+    if len(ring) < 4:
+        raise InputError(f"{path}: the polygon needs at least 3 distinct [lon, lat] points")
     return ring
 
 

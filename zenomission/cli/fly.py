@@ -8,7 +8,16 @@ import sys
 import click
 
 from zenomission.cli.console import console, err_console, print_problems
-from zenomission.cli.options import force_option, load_or_exit, params_argument
+from zenomission.cli.options import (
+    connect_option,
+    connect_timeout_option,
+    force_option,
+    load_or_exit,
+    log_option,
+    max_time_option,
+    params_argument,
+    summary_option,
+)
 from zenomission.cli.simulate import check_outputs
 from zenomission.fileio import write_atomic
 from zenomission.planning.trackers import DEFAULT_TRACKER, TRACKERS
@@ -17,12 +26,7 @@ from zenomission.sim.scenario import load_scenario
 
 @click.command("fly")
 @params_argument
-@click.option(
-    "--connect",
-    "url",
-    required=True,
-    help="pymavlink URL of the vehicle, e.g. udpout:127.0.0.1:14550.",
-)
+@connect_option
 @click.option(
     "--scenario",
     "scenario_file",
@@ -37,36 +41,10 @@ from zenomission.sim.scenario import load_scenario
     show_default=True,
     help="Circumnavigation strategy.",
 )
-@click.option(
-    "--log",
-    "log_file",
-    type=click.Path(dir_okay=False),
-    required=True,
-    help="JSON Lines log, the same records as simulate's.",
-)
-@click.option(
-    "--summary",
-    "summary_file",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="Summary JSON (scored when --scenario is given).",
-)
-@click.option(
-    "--max-time",
-    "max_time_s",
-    type=click.FloatRange(min=1.0),
-    default=7200.0,
-    show_default=True,
-    help="Vehicle seconds before giving up.",
-)
-@click.option(
-    "--connect-timeout",
-    "connect_timeout_s",
-    type=click.FloatRange(min=1.0),
-    default=30.0,
-    show_default=True,
-    help="Seconds to wait for the vehicle's first heartbeat.",
-)
+@log_option
+@summary_option
+@max_time_option
+@connect_timeout_option
 @force_option
 def command(
     params_file: str,

@@ -16,6 +16,7 @@ from zenomission.area import LatLon, WorkArea, _ned_at, canonical_order, turn_si
 from zenomission.cli.console import console
 from zenomission.cli.options import force_option
 from zenomission.errors import InputError
+from zenomission.export.readers import geojson_polygon
 from zenomission.fileio import read_text, write_atomic
 from zenomission.params import format_vertices, load_params
 
@@ -24,29 +25,7 @@ TEMPLATE = Path(__file__).resolve().parent.parent.parent / "templates" / "params
 
 def polygon_from_geojson(text: str, file: str) -> list[LatLon]:
     """The one Polygon of a GeoJSON geometry, Feature or FeatureCollection, as (lat, lon)."""
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{file}:{exc.lineno}: not valid JSON ({exc.msg})") from None
-    found: list[object] = []
-
-    def walk(obj: object) -> None:
-        if isinstance(obj, dict):
-            if obj.get("type") == "Polygon":
-                found.append(obj.get("coordinates"))
-            elif obj.get("type") == "Feature":
-                walk(obj.get("geometry"))
-            elif obj.get("type") == "FeatureCollection":
-                for f in obj.get("features") or []:
-                    walk(f)
-
-    walk(doc)
-    if len(found) != 1:
-        raise InputError(f"{file}: holds {len(found)} Polygon(s); expected exactly one work area")
-    try:
-        return [(float(p[1]), float(p[0])) for p in found[0][0]]  # type: ignore[index]
-    except (TypeError, ValueError, IndexError):
-        raise InputError(f"{file}: the polygon's coordinates are not [[lon, lat], ...]") from None
+    return geojson_polygon(text, file, "work area")
 
 
 def polygon_from_kml(text: str, file: str) -> list[LatLon]:

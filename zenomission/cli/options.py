@@ -112,3 +112,40 @@ plot_option = click.option(
     default=None,
     help="Also draw the work area and the path to this PNG (overwritten only with --force).",
 )
+
+connect_option = click.option(
+    "--connect",
+    "url",
+    required=True,
+    help="pymavlink URL of the vehicle, e.g. udpout:127.0.0.1:14550.",
+)
+connect_timeout_option = click.option(
+    "--connect-timeout",
+    "connect_timeout_s",
+    type=click.FloatRange(min=1.0),
+    default=30.0,
+    show_default=True,
+    help="Seconds to wait for the vehicle's first heartbeat.",
+)
+log_option = click.option(
+    "--log",
+    "log_file",
+    type=click.Path(dir_okay=False),
+    required=True,
+    help="JSON Lines log, one record per sensor sample.",
+)
+summary_option = click.option(
+    "--summary",
+    "summary_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Summary JSON (scored against the scenario's true field).",
+)
+max_time_option = click.option(
+    "--max-time",
+    "max_time_s",
+    type=click.FloatRange(min=1.0),
+    default=7200.0,
+    show_default=True,
+    help="Simulated (vehicle) seconds before giving up.",
+)

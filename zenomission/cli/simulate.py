@@ -15,7 +15,14 @@ from zenomission.cli.console import (
     figures_table,
     print_problems,
 )
-from zenomission.cli.options import force_option, load_or_exit, params_argument
+from zenomission.cli.options import (
+    force_option,
+    load_or_exit,
+    log_option,
+    max_time_option,
+    params_argument,
+    summary_option,
+)
 from zenomission.errors import OutputExistsError
 from zenomission.fileio import write_atomic
 from zenomission.planning.trackers import DEFAULT_TRACKER, TRACKERS
@@ -55,16 +62,8 @@ def check_outputs(paths: list[str | None], force: bool) -> None:
     default=None,
     help="Seed for every random draw (default: the scenario's).",
 )
-@click.option(
-    "--log",
-    "log_file",
-    type=click.Path(dir_okay=False),
-    required=True,
-    help="JSON Lines log, one record per sensor sample.",
-)
-@click.option(
-    "--summary", "summary_file", type=click.Path(dir_okay=False), default=None, help="Summary JSON."
-)
+@log_option
+@summary_option
 @click.option(
     "--plot",
     "plot_file",
@@ -72,14 +71,7 @@ def check_outputs(paths: list[str | None], force: bool) -> None:
     default=None,
     help="Picture of the run (PNG).",
 )
-@click.option(
-    "--max-time",
-    "max_time_s",
-    type=click.FloatRange(min=1.0),
-    default=7200.0,
-    show_default=True,
-    help="Simulated seconds before giving up.",
-)
+@max_time_option
 @click.option(
     "--mission",
     "mission_file",

@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from zenomission.cli.console import console, warn
+from zenomission.cli.options import connect_option, connect_timeout_option
 from zenomission.errors import ZenoError
 from zenomission.export import FORMATS
 from zenomission.export.readers import read_plan
@@ -12,12 +13,7 @@ from zenomission.export.readers import read_plan
 
 @click.command("upload")
 @click.argument("plan_file", type=click.Path(dir_okay=False))
-@click.option(
-    "--connect",
-    "url",
-    required=True,
-    help="pymavlink URL of the vehicle, e.g. udpout:127.0.0.1:14550.",
-)
+@connect_option
 @click.option(
     "--format",
     "fmt",
@@ -26,14 +22,7 @@ from zenomission.export.readers import read_plan
     help="Input format (default: from the extension).",
 )
 @click.option("--start", is_flag=True, help="Start the mission once it is confirmed.")
-@click.option(
-    "--connect-timeout",
-    "connect_timeout_s",
-    type=click.FloatRange(min=1.0),
-    default=30.0,
-    show_default=True,
-    help="Seconds to wait for the vehicle's heartbeat.",
-)
+@connect_timeout_option
 def command(
     plan_file: str, url: str, fmt: str | None, start: bool, connect_timeout_s: float
 ) -> None:

@@ -266,6 +266,42 @@ def parse_geojson(text: str, file: str) -> Parsed:
     return _mission("geojson", wps, home, recovery, fence, file), []
 
 
+def geojson_polygon(text: str, file: str, what: str = "polygon") -> list[LatLon]:
+    """The exterior ring (lat, lon deg) of the one Polygon of a GeoJSON geometry, Feature or
+    FeatureCollection (GeoJSON coordinates are [lon, lat]); InputError otherwise."""
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{file}:{exc.lineno}: not valid JSON ({exc.msg})") from None
+    found: list[Any] = []
+
+    def walk(obj: object) -> None:
+        if isinstance(obj, dict):
+            if obj.get("type") == "Polygon":
+                found.append(obj.get("coordinates"))
+            elif obj.get("type") == "Feature":
+                walk(obj.get("geometry"))
+            elif obj.get("type") == "FeatureCollection":
+                for f in obj.get("features") or []:
+                    walk(f)
+
+    walk(doc)
+    if len(found) != 1:
+        raise InputError(f"{file}: holds {len(found)} Polygon(s); expected exactly one {what}")
+    try:
+        ring = [(float(p[1]), float(p[0])) for p in found[0][0]]
+    except (TypeError, ValueError, IndexError):
+        raise InputError(
+            f"{file}: the polygon's coordinates are not [[lon, lat], ...] numbers"
+        ) from None
+    for lat, lon in ring:
+        if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+            raise InputError(
+                f"{file}: ({lat}, {lon}) is not a valid lat, lon (GeoJSON is [lon, lat])"
+            )
+    return ring
+
+
 PARSERS: dict[str, Callable[[str, str], Parsed]] = {
     "waypoints": parse_wpl,
     "plan": parse_plan,
