@@ -8,6 +8,11 @@ import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# Property tests draw the same examples on every run: CI results do not depend on luck.
+settings.register_profile("zenomission", derandomize=True, deadline=None)
+settings.load_profile("zenomission")
 
 from zenomission.params import Params, load_params
 

@@ -40,12 +40,14 @@ class Router:
     ) -> None:
         self.free = free
         self.free_tol = free.buffer(_EPS_M * 10)
+        shapely.prepare(self.free_tol)
         self.patch = patch
+        shapely.prepare(self.patch)
         self.margin_m = margin_m
         nodes = [np.asarray(c) for c in free.exterior.coords[:-1]]
         ring_pts: list[FloatArray] = []
         if round_patch and not patch.is_empty:
-            grown = patch.buffer(margin_m + 0.3, quad_segs=4).simplify(0.2)
+            grown = patch.buffer(margin_m + 0.3, quad_segs=3).simplify(0.3)
             for poly in getattr(grown, "geoms", [grown]):
                 ring_pts += [np.asarray(c) for c in poly.exterior.coords[:-1]]
         nodes += [np.asarray(p) for p in (*extra, *ring_pts) if self.free_tol.covers(Point(p))]
@@ -93,35 +95,47 @@ class Router:
             return None
         return self._route(a, b)
 
+    def clear_from(self, a: FloatArray, targets: np.ndarray) -> np.ndarray:
+        """Vectorised :meth:`clear` for the legs a -> each row of ``targets`` (bool array)."""
+        segs = shapely.linestrings(np.stack([np.broadcast_to(a, targets.shape), targets], axis=1))
+        ok = shapely.covers(self.free_tol, segs)
+        if not self.patch.is_empty:
+            ok &= shapely.distance(segs, self.patch) >= self.margin_m - 1e-6
+        return np.asarray(ok, dtype=bool)
+
     def _route(self, a: FloatArray, b: FloatArray) -> list[FloatArray] | None:
         if self.clear(a, b):
             return [a, b]
-        pts = [a, b, *self.nodes]
+        pts = np.array([a, b, *self.nodes], dtype=float)
         n = len(pts)
-        dist = [math.inf] * n
-        prev = [-1] * n
+        dist = np.full(n, math.inf)
+        prev = np.full(n, -1)
+        done = np.zeros(n, dtype=bool)
         dist[0] = 0.0
         heap = [(0.0, 0)]
         while heap:
             d, i = heapq.heappop(heap)
-            if d > dist[i]:
+            if done[i]:
                 continue
+            done[i] = True
             if i == 1:
                 break
-            for j in range(n):
-                if j == i:
-                    continue
-                step = float(np.hypot(*(pts[j] - pts[i])))
-                if d + step < dist[j] and self.clear(pts[i], pts[j]):
-                    dist[j] = d + step
-                    prev[j] = i
-                    heapq.heappush(heap, (dist[j], j))
+            steps = np.hypot(*(pts - pts[i]).T)
+            better = ~done & (d + steps < dist)
+            js = np.flatnonzero(better)
+            if len(js) == 0:
+                continue
+            ok = self.clear_from(pts[i], pts[js])
+            for j in js[ok]:
+                dist[j] = d + steps[j]
+                prev[j] = i
+                heapq.heappush(heap, (float(dist[j]), int(j)))
         if math.isinf(dist[1]):
             return None
         path = [1]
         while path[-1] != 0:
-            path.append(prev[path[-1]])
-        return [pts[i] for i in reversed(path)]
+            path.append(int(prev[path[-1]]))
+        return [pts[k] for k in reversed(path)]
 
 
 def into(free: Polygon, p: FloatArray) -> FloatArray:

@@ -71,7 +71,7 @@ def arc_points(
     kappa = omega / speed if speed > 0 else 0.0
     out = []
     for d in distances:
-        if abs(kappa) < 1e-9:
+        if abs(kappa) < 1e-6:  # straight: the arc formula loses precision as kappa -> 0
             out.append((a + d * math.cos(heading_rad), b + d * math.sin(heading_rad)))
         else:
             h1 = heading_rad + kappa * d
