@@ -1,7 +1,8 @@
 """``zenomission sitl``: the closed-loop vehicle stub served over MAVLink 2.
 
 The same stub as ``simulate`` (mission-manager state machine, unicycle, sensor on the
-scenario's field), on a clock running ``speedup`` times faster than the wall. The
+scenario's field), on a clock running ``speedup`` times faster than the wall, from the first command
+(upload, clear or COMMAND_LONG) of a ground station. The
 mission protocol follows mavlink.io for MISSION, FENCE and RALLY; mission-manager
 commands map onto it: an upload -> READY, MISSION_START -> RUNNING, DO_PAUSE_CONTINUE
 0/1 -> PAUSED/RUNNING, MISSION_CLEAR_ALL -> IDLE. The HEARTBEAT's custom_mode is the
@@ -98,9 +99,10 @@ class SitlVehicle:
         self.t_sim = 0.0
         self.nav_k = 0
         self.sen_k = 0
-        #: The simulated clock starts at the first message from a ground station, so that a
+        #: The simulated clock starts at the first command from a ground station, so that a
         #: rehearsal does not depend on how long the operator took to connect.
         self.wall0: float | None = None
+        self.peer_seen = False
         self.last_heartbeat = -1.0
         self.last_current = -1.0
         self.held_by_fence = False
@@ -369,7 +371,8 @@ class SitlVehicle:
         """One turn of the loop: messages, upload time-outs, the clock, heartbeats."""
         while (msg := self.conn.recv_match(blocking=False)) is not None:
             if msg.get_type() != "BAD_DATA":
-                if self.wall0 is None:
+                self.peer_seen = True
+                if self.wall0 is None and msg.get_type() in ("MISSION_COUNT", "COMMAND_LONG", "MISSION_CLEAR_ALL"):
                     self.wall0 = time.monotonic()
                 self.handle(msg)
         now = time.monotonic()
@@ -393,8 +396,10 @@ class SitlVehicle:
         while self.t_sim + 1e-9 < target and steps < 200:
             self._sim_step()
             steps += 1
-        if self.wall0 is None:
+        if not self.peer_seen:
             return  # nobody to talk to yet (a udpin link learns its peer from the first message)
+        if self.wall0 is None and now - self.last_heartbeat >= 1.0:
+            self.telemetry()  # waiting at t = 0: say where the vehicle is
         if now - self.last_heartbeat >= 1.0:
             self.last_heartbeat = now
             self.heartbeat()
