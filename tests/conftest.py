@@ -10,11 +10,11 @@ from pathlib import Path
 import pytest
 from hypothesis import settings
 
+from zenomission.params import Params, load_params
+
 # Property tests draw the same examples on every run: CI results do not depend on luck.
 settings.register_profile("zenomission", derandomize=True, deadline=None)
 settings.load_profile("zenomission")
-
-from zenomission.params import Params, load_params
 
 ROOT = Path(__file__).resolve().parent.parent
 TEMPLATE = ROOT / "templates" / "laghetti_campo.yaml"

@@ -372,7 +372,11 @@ class SitlVehicle:
         while (msg := self.conn.recv_match(blocking=False)) is not None:
             if msg.get_type() != "BAD_DATA":
                 self.peer_seen = True
-                if self.wall0 is None and msg.get_type() in ("MISSION_COUNT", "COMMAND_LONG", "MISSION_CLEAR_ALL"):
+                if self.wall0 is None and msg.get_type() in (
+                    "MISSION_COUNT",
+                    "COMMAND_LONG",
+                    "MISSION_CLEAR_ALL",
+                ):
                     self.wall0 = time.monotonic()
                 self.handle(msg)
         now = time.monotonic()
