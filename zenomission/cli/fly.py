@@ -66,7 +66,7 @@ def command(
       zenomission sitl templates/laghetti_campo.yaml --scenario templates/scenarios/round.yaml --speedup 10
       zenomission fly templates/laghetti_campo.yaml --connect udpout:127.0.0.1:14550 --log fly.jsonl
     """
-    from zenomission.link.fly import fly, pause_vehicle
+    from zenomission.link.fly import fly
     from zenomission.sim.score import summary
 
     check_outputs([log_file, summary_file], force)
@@ -78,23 +78,11 @@ def command(
         if scen is None:
             sys.exit(1)
     say = lambda text: err_console.print(text, markup=False, highlight=False)  # noqa: E731
-    interrupted = {"flag": False}
-    try:
-        result = fly(
-            params,
-            url,
-            TRACKERS[tracker](),
-            scen,
-            max_time_s,
-            connect_timeout_s,
-            say,
-            stop=lambda: interrupted["flag"],
-        )
-    except KeyboardInterrupt:
-        say("fly: interrupted: pausing the vehicle")
-        pause_vehicle(url)
-        sys.exit(130)
+    result = fly(params, url, TRACKERS[tracker](), scen, max_time_s, connect_timeout_s, say)
     write_atomic(log_file, "\n".join(result.log_lines()) + "\n", force=force)
     if summary_file:
         write_atomic(summary_file, json.dumps(summary(result), indent=2) + "\n", force=force)
+    if result.interrupted:
+        console.print(f"fly: interrupted, vehicle paused; wrote {log_file}")
+        sys.exit(130)
     console.print(f"fly: phase {result.planner.phase if result.planner else '-'}; wrote {log_file}")

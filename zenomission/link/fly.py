@@ -142,6 +142,34 @@ def fly(
         elif kind == "NAMED_VALUE_FLOAT" and sensor is None and msg.name.rstrip("\x00") == "POLLUT":
             record(msg.time_boot_ms / 1000.0, float(msg.value))
 
+    try:
+        _loop(ground, queue, handle, planner, state, max_time_s, stop, log, say)
+    except KeyboardInterrupt:
+        # Ctrl-C: hold the vehicle where it is, keep what was logged.
+        log(planner.t_s, "interrupted by the operator: pausing the vehicle")
+        say("fly: interrupted: pausing the vehicle")
+        try:
+            ground.command(mavlink.MAV_CMD_DO_PAUSE_CONTINUE, 0)
+        except LinkError as exc:
+            say(f"fly: could not pause the vehicle: {exc}")
+        result.interrupted = True
+    result.timed_out = planner.phase != "done" and state.t >= max_time_s
+    if pending and result.t:
+        result.events.setdefault(len(result.t) - 1, []).extend(pending)
+    return result
+
+
+def _loop(
+    ground: GroundLink,
+    queue: deque[Any],
+    handle: Callable[[Any], None],
+    planner: Planner,
+    state: _State,
+    max_time_s: float,
+    stop: Callable[[], bool],
+    log: Callable[[float, str], None],
+    say: Callable[[str], None],
+) -> None:
     while planner.phase != "done" and state.t < max_time_s and not stop():
         ground.recv(0.05)
         while queue:
@@ -155,17 +183,3 @@ def fly(
             state.lost = False
             log(planner.t_s, "link restored: resuming")
             say("fly: link restored")
-    result.timed_out = planner.phase != "done" and state.t >= max_time_s
-    if pending and result.t:
-        result.events.setdefault(len(result.t) - 1, []).extend(pending)
-    return result
-
-
-def pause_vehicle(url: str) -> None:
-    """Best effort: pause the vehicle (after Ctrl-C)."""
-    ground = GroundLink(url, timeout_s=0.5, tries=2)
-    try:
-        ground.wait_heartbeat(2.0)
-        ground.command(mavlink.MAV_CMD_DO_PAUSE_CONTINUE, 0)
-    except LinkError:
-        pass

@@ -52,6 +52,7 @@ class RunResult:
     planner: Planner | None = None
     field_: Field | None = None
     timed_out: bool = False
+    interrupted: bool = False
 
     def latlon(self) -> tuple[np.ndarray, np.ndarray]:
         """Geodetic lat, lon (deg) of every record, converted in one vectorised call."""
