@@ -7,12 +7,13 @@ import sys
 
 import click
 
-from zenomission.cli.console import console, err_console, print_problems
+from zenomission.cli.console import console, err_console
 from zenomission.cli.options import (
     connect_option,
     connect_timeout_option,
     force_option,
     load_or_exit,
+    load_scenario_or_exit,
     log_option,
     max_time_option,
     params_argument,
@@ -21,7 +22,6 @@ from zenomission.cli.options import (
 from zenomission.cli.simulate import check_outputs
 from zenomission.fileio import write_atomic
 from zenomission.planning.trackers import DEFAULT_TRACKER, TRACKERS
-from zenomission.sim.scenario import load_scenario
 
 
 @click.command("fly")
@@ -73,10 +73,7 @@ def command(
     params = load_or_exit(params_file, allow_order=True)
     scen = None
     if scenario_file:
-        scen, problems = load_scenario(scenario_file)
-        print_problems(problems)
-        if scen is None:
-            sys.exit(1)
+        scen = load_scenario_or_exit(scenario_file)
     say = lambda text: err_console.print(text, markup=False, highlight=False)  # noqa: E731
     result = fly(params, url, TRACKERS[tracker](), scen, max_time_s, connect_timeout_s, say)
     write_atomic(log_file, "\n".join(result.log_lines()) + "\n", force=force)

@@ -13,6 +13,7 @@ from zenomission.area import LatLon
 from zenomission.cli.console import print_problems
 from zenomission.export import FORMATS
 from zenomission.params import Params, load_params
+from zenomission.sim.scenario import Scenario
 
 
 class LatLonType(click.ParamType):
@@ -149,3 +150,14 @@ max_time_option = click.option(
     show_default=True,
     help="Simulated (vehicle) seconds before giving up.",
 )
+
+
+def load_scenario_or_exit(path: str) -> Scenario:
+    """Load a scenario file for a command, printing every problem; exit 1 if unusable."""
+    from zenomission.sim.scenario import load_scenario
+
+    scen, problems = load_scenario(path)
+    print_problems(problems)
+    if scen is None:
+        sys.exit(1)
+    return scen

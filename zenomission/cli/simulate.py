@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import click
@@ -13,11 +12,11 @@ from zenomission.cli.console import (
     duration_text,
     err_console,
     figures_table,
-    print_problems,
 )
 from zenomission.cli.options import (
     force_option,
     load_or_exit,
+    load_scenario_or_exit,
     log_option,
     max_time_option,
     params_argument,
@@ -26,7 +25,6 @@ from zenomission.cli.options import (
 from zenomission.errors import OutputExistsError
 from zenomission.fileio import write_atomic
 from zenomission.planning.trackers import DEFAULT_TRACKER, TRACKERS
-from zenomission.sim.scenario import load_scenario
 
 
 def check_outputs(paths: list[str | None], force: bool) -> None:
@@ -109,10 +107,7 @@ def command(
 
     check_outputs([log_file, summary_file, plot_file], force)
     params = load_or_exit(params_file, allow_order=True)
-    scen, problems = load_scenario(scenario_file)
-    print_problems(problems)
-    if scen is None:
-        sys.exit(1)
+    scen = load_scenario_or_exit(scenario_file)
     progress = None
     if err_console.is_terminal:
         from rich.progress import BarColumn, Progress, TextColumn

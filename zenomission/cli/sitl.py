@@ -2,13 +2,10 @@
 
 from __future__ import annotations
 
-import sys
-
 import click
 
-from zenomission.cli.console import err_console, print_problems
-from zenomission.cli.options import load_or_exit, params_argument
-from zenomission.sim.scenario import load_scenario
+from zenomission.cli.console import err_console
+from zenomission.cli.options import load_or_exit, load_scenario_or_exit, params_argument
 
 
 @click.command("sitl")
@@ -60,10 +57,7 @@ def command(
     from zenomission.link.sitl import SitlVehicle
 
     params = load_or_exit(params_file, allow_order=True)
-    scen, problems = load_scenario(scenario_file)
-    print_problems(problems)
-    if scen is None:
-        sys.exit(1)
+    scen = load_scenario_or_exit(scenario_file)
     vehicle = SitlVehicle(
         params,
         scen,
