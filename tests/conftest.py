@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import os
+import socket
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 from hypothesis import settings
@@ -42,3 +44,20 @@ def run_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[
         timeout=120,
         check=False,
     )
+
+
+def free_port(kind: str = "udp") -> int:
+    """A free port on 127.0.0.1 ("udp" or "tcp")."""
+    family = socket.SOCK_DGRAM if kind == "udp" else socket.SOCK_STREAM
+    with socket.socket(socket.AF_INET, family) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def phases_of(records: list[dict[str, Any]]) -> list[str]:
+    """The phases a log's records go through, each once per stretch."""
+    out: list[str] = []
+    for r in records:
+        if not out or out[-1] != r["phase"]:
+            out.append(r["phase"])
+    return out

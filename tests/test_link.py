@@ -8,7 +8,6 @@ import contextlib
 import json
 import os
 import shutil
-import socket
 import subprocess
 import sys
 import time
@@ -18,18 +17,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import ROOT, run_cli
+from conftest import ROOT, free_port, phases_of, run_cli
 from zenomission.export.readers import read_plan
 from zenomission.geo import distance_m
 
 LAKE = "templates/laghetti_campo.yaml"
 ROUND = "templates/scenarios/round.yaml"
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 @contextlib.contextmanager
@@ -66,17 +59,10 @@ def sitl(port: int, *extra: str, speedup: str = "20") -> Iterator[subprocess.Pop
             proc.wait(timeout=10)
 
 
-def _path(log: Path) -> np.ndarray:
+def _path(log: Path) -> tuple[np.ndarray, list[str]]:
+    """The (lat, lon) of every record, and the phases the log goes through."""
     recs = [json.loads(line) for line in log.read_text().splitlines()]
-    return np.array([(r["lat"], r["lon"]) for r in recs]), [r["phase"] for r in recs]
-
-
-def _phases(phases: list[str]) -> list[str]:
-    out: list[str] = []
-    for p in phases:
-        if not out or out[-1] != p:
-            out.append(p)
-    return out
+    return np.array([(r["lat"], r["lon"]) for r in recs]), phases_of(recs)
 
 
 def test_fly_against_sitl_completes_the_same_mission_as_simulate(tmp_path: Path) -> None:
@@ -116,9 +102,7 @@ def test_fly_against_sitl_completes_the_same_mission_as_simulate(tmp_path: Path)
     fly_path, fly_phases = _path(fly_log)
     sim_path, sim_phases = _path(sim_log)
     # The last record may or may not come after the final "done": compare what comes before.
-    assert [p for p in _phases(fly_phases) if p != "done"] == [
-        p for p in _phases(sim_phases) if p != "done"
-    ]
+    assert [p for p in fly_phases if p != "done"] == [p for p in sim_phases if p != "done"]
     assert "fly: phase done" in proc.stdout
     # The path flown stays within a few metres of the simulated one. (The backup tracker's
     # rectangle comes from the map at the moment of detection, which the link's timing can

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from shapely.geometry import LineString, Point
 
 from zenomission.params import Params
-from zenomission.planning.robust import arc_points, fit_rate, sliding_turn_rate
+from zenomission.planning.robust import arc_points, fit_circle, fit_rate, sliding_turn_rate
 from zenomission.route import Router
 
 LAW = {"level": 50.0, "omega_max": 0.35, "gamma": 0.2, "delta": 5.0, "eps": 1.0}
@@ -100,3 +100,66 @@ def test_a_start_inside_the_margin_steps_out_first(lake: Params) -> None:
     assert Point(path[1]).distance(patch) >= 2.0 - 1e-6
     for p, q in itertools.pairwise(path[1:]):
         assert LineString([p, q]).distance(patch) >= 2.0 - 1e-6
+
+
+def test_a_start_inside_the_patch_leaves_it_outwards(lake: Params) -> None:
+    """The nearest way out of a long patch may lie across it: the route starts outward."""
+    free = lake.area.inner(lake.border_clearance_m)
+    centre = np.asarray(free.centroid.coords[0])
+    half = np.array([12.0, 0.0])
+    patch = LineString([centre - half, centre + half]).buffer(3.0)
+    start = centre + np.array([-8.0, 2.5])  # inside, 0.5 m from the +b side
+    router = Router(free, patch, 1.0)
+    path = router.route(start, centre + np.array([0.0, 20.0]))
+    assert path is not None
+    first = LineString([path[0], path[1]])
+    # It steps out on its own side, never deeper than it started.
+    assert path[1][1] > start[1]
+    along = [first.interpolate(f, normalized=True) for f in np.linspace(0, 1, 11)]
+    depth = [patch.exterior.distance(p) if patch.contains(p) else 0.0 for p in along]
+    assert max(depth) <= depth[0] + 0.1
+
+
+@given(st.floats(3.0, 15.0), st.floats(-3.0, 3.0), st.floats(0.3, 2.5))
+@settings(max_examples=30, deadline=None)
+def test_fit_circle_recovers_an_arc(radius: float, start: float, span: float) -> None:
+    angles = np.linspace(start, start + span, 25)
+    pts = np.column_stack([4.0 + radius * np.cos(angles), -2.0 + radius * np.sin(angles)])
+    circle = fit_circle(pts)
+    assert circle is not None
+    assert math.hypot(circle[0] - 4.0, circle[1] + 2.0) < 1e-6 * radius + 1e-6
+    assert abs(circle[2] - radius) < 1e-6 * radius + 1e-6
+    assert fit_circle(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]])) is None
+
+
+def test_inside_the_patch_the_tracker_heads_down_the_gradient(lake: Params) -> None:
+    """Deep inside (c >= soglia) the leg runs down the gradient the last readings show,
+    whichever way the vehicle is heading."""
+    from zenomission.planning.planner import Fly, Planner
+    from zenomission.planning.robust import RobustTracker
+    from zenomission.sim.vehicle import NavStatus
+
+    class Quiet:
+        def state(self) -> str:
+            return "RUNNING"
+
+        def upload(self, w: object) -> None: ...
+        def start(self) -> None: ...
+        def pause(self) -> None: ...
+        def delete(self) -> None: ...
+
+    tracker = RobustTracker()
+    planner = Planner(lake, tracker, Quiet(), lambda t, s: None)
+    planner.nav = NavStatus(10.0, *lake.recovery_ll_deg, 0.0, 0.0, 0.5, "RUNNING", 0)
+    planner.t_s = 10.0
+    centre = np.array([30.0, 40.0])
+    # The vehicle has circled (radius 1 m) where c rises along +a: 70 + 5 (a - 30).
+    for k in range(40):
+        ang = k * 2 * math.pi / 40
+        a, b = centre + np.array([math.cos(ang), math.sin(ang)])
+        planner.recent.append((10.0 - 3.9 + k * 0.1, 70.0 + 5.0 * (a - 30.0), a, b))
+    planner.pos_local = (30.0, 40.0)
+    leg = tracker._leg(planner, "circumnavigate")
+    assert isinstance(leg, Fly)
+    (a1, b1), (a2, _) = leg.points_local_m
+    assert a1 < 30.0 - 1.4 and abs(b1 - 40.0) < 0.1 and a2 < a1

@@ -76,3 +76,19 @@ def test_update_cost_does_not_touch_the_whole_grid(lake: Params) -> None:
     maps = Maps(lake.area, lake.radius_m)
     maps.update(30.2, 40.7, 50.0)
     assert (maps.weight > 0).sum() <= (2 * lake.radius_m + 2) ** 2
+
+
+def test_the_mapping_teams_grids_replace_the_maps(lake: Params) -> None:
+    """Grids in OccupancyGrid values come back out as they went in."""
+    ours = Maps(lake.area, lake.radius_m)
+    for k in range(30):
+        ours.update(20.0 + 0.5 * k, 30.0, 40.0 + k)
+    virtual = np.array(ours.occupancy_grid("virtual"), dtype=float).reshape(ours.rows, ours.cols)
+    reliable = np.array(ours.occupancy_grid("reliable"), dtype=float).reshape(ours.rows, ours.cols)
+    flag = np.array(ours.occupancy_grid("flag"), dtype=float).reshape(ours.rows, ours.cols)
+    theirs = Maps(lake.area, lake.radius_m)
+    theirs.load_grids(virtual, reliable, flag)
+    assert theirs.occupancy_grid("virtual") == ours.occupancy_grid("virtual")
+    assert theirs.occupancy_grid("flag") == ours.occupancy_grid("flag")
+    got = np.array(theirs.occupancy_grid("reliable"))
+    assert np.abs(got - np.array(ours.occupancy_grid("reliable"))).max() <= 1

@@ -29,33 +29,40 @@ def write_atomic(path: str | os.PathLike[str], data: str | bytes, force: bool = 
         raise InputError(f"{target}: folder {folder} does not exist")
     payload = data.encode("utf-8") if isinstance(data, str) else data
     fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
-    # mkstemp makes the file private (0600); give it the mode a plain open() would.
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp_name, 0o666 & ~umask)
     try:
         with os.fdopen(fd, "wb") as handle:
             handle.write(payload)
             handle.flush()
             os.fsync(handle.fileno())
-        if force:
-            os.replace(tmp_name, target)
-        else:
-            try:
-                os.link(tmp_name, target)
-            except FileExistsError:
-                raise OutputExistsError(f"{target}: exists (use --force to overwrite it)") from None
-            except OSError:
-                # File systems without hard links: fall back to an exclusive check + rename.
-                if target.exists():
-                    raise OutputExistsError(
-                        f"{target}: exists (use --force to overwrite it)"
-                    ) from None
-                os.replace(tmp_name, target)
+        move_into_place(tmp_name, target, force)
     finally:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp_name)
     return target
+
+
+def move_into_place(tmp: str | os.PathLike[str], target: Path, force: bool) -> None:
+    """Give the finished temporary file ``tmp`` the mode a plain open() would, and rename it
+    to ``target`` (a hard link without ``force``, so that an existing file is kept:
+    :class:`OutputExistsError`). ``tmp`` must be in ``target``'s folder."""
+    # mkstemp makes files private (0600).
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
+    if force:
+        os.replace(tmp, target)
+        return
+    try:
+        os.link(tmp, target)
+    except FileExistsError:
+        raise OutputExistsError(f"{target}: exists (use --force to overwrite it)") from None
+    except OSError:
+        # File systems without hard links: fall back to an exclusive check + rename.
+        if target.exists():
+            raise OutputExistsError(f"{target}: exists (use --force to overwrite it)") from None
+        os.replace(tmp, target)
+    else:
+        os.unlink(tmp)
 
 
 def read_text(path: str | os.PathLike[str]) -> str:

@@ -78,7 +78,18 @@ class Router:
                 )
             ]
         pts.sort(key=lambda p: float(np.hypot(*(p - a))))
-        return pts[:24] or [a]
+        outward = [p for p in pts if self._outward(a, p)]
+        return outward[:24] or pts[:1] or [a]
+
+    def _outward(self, a: FloatArray, b: FloatArray, step_m: float = 0.5) -> bool:
+        """True if the straight leg a -> b never goes deeper into the patch than it already
+        is: its signed distance to the patch (negative inside) never falls by more than
+        10 cm along the way. (A nearer way out may lie across the patch.)"""
+        n = max(2, int(np.hypot(*(b - a)) / step_m) + 1)
+        pts = shapely.points(np.linspace(a, b, n))
+        signed = shapely.distance(pts, self.patch.boundary)
+        signed = np.where(shapely.contains(self.patch, pts), -signed, signed)
+        return bool(np.all(signed >= np.maximum.accumulate(signed) - 0.1))
 
     def route(self, a: FloatArray, b: FloatArray) -> list[FloatArray] | None:
         """Points from a to b (both included), or None if no such path exists.

@@ -29,6 +29,7 @@ COMMANDS = {
     "sitl": "sitl",
     "fly": "fly",
     "upload": "upload",
+    "ros": "ros",
 }
 
 

@@ -17,30 +17,23 @@ from zenomission.cli.options import (
     log_option,
     max_time_option,
     params_argument,
+    scenario_option,
     summary_option,
+    tracker_option,
 )
 from zenomission.cli.simulate import check_outputs
 from zenomission.fileio import write_atomic
-from zenomission.planning.trackers import DEFAULT_TRACKER, TRACKERS
+from zenomission.planning.trackers import TRACKERS
 
 
 @click.command("fly")
 @params_argument
 @connect_option
-@click.option(
-    "--scenario",
-    "scenario_file",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="Virtual sensor on this scenario's field (for a vehicle without the sensor).",
+@scenario_option(
+    required=False,
+    help_text="Virtual sensor on this scenario's field (for a vehicle without the sensor).",
 )
-@click.option(
-    "--tracker",
-    type=click.Choice(sorted(TRACKERS)),
-    default=DEFAULT_TRACKER,
-    show_default=True,
-    help="Circumnavigation strategy.",
-)
+@tracker_option
 @log_option
 @summary_option
 @max_time_option

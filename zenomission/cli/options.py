@@ -152,6 +152,39 @@ max_time_option = click.option(
 )
 
 
+def scenario_option(required: bool, help_text: str) -> Callable[..., Any]:
+    """``--scenario FILE`` (the scenario's field, start and sensor), required or not."""
+    return click.option(
+        "--scenario",
+        "scenario_file",
+        type=click.Path(dir_okay=False),
+        required=required,
+        default=None,
+        help=help_text,
+    )
+
+
+def tracker_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    """``--tracker NAME``, the circumnavigation strategy (default: the robust one)."""
+    from zenomission.planning.trackers import DEFAULT_TRACKER, TRACKERS
+
+    return click.option(
+        "--tracker",
+        type=click.Choice(sorted(TRACKERS)),
+        default=DEFAULT_TRACKER,
+        show_default=True,
+        help="Circumnavigation strategy.",
+    )(f)
+
+
+master_option = click.option(
+    "--master",
+    "master_uri",
+    default=None,
+    help="ROS master URI (default: $ROS_MASTER_URI, else http://127.0.0.1:11311).",
+)
+
+
 def load_scenario_or_exit(path: str) -> Scenario:
     """Load a scenario file for a command, printing every problem; exit 1 if unusable."""
     from zenomission.sim.scenario import load_scenario

@@ -20,11 +20,13 @@ from zenomission.cli.options import (
     log_option,
     max_time_option,
     params_argument,
+    scenario_option,
     summary_option,
+    tracker_option,
 )
 from zenomission.errors import OutputExistsError
 from zenomission.fileio import write_atomic
-from zenomission.planning.trackers import DEFAULT_TRACKER, TRACKERS
+from zenomission.planning.trackers import TRACKERS
 
 
 def check_outputs(paths: list[str | None], force: bool) -> None:
@@ -40,20 +42,8 @@ def check_outputs(paths: list[str | None], force: bool) -> None:
 
 @click.command("simulate")
 @params_argument
-@click.option(
-    "--scenario",
-    "scenario_file",
-    type=click.Path(dir_okay=False),
-    required=True,
-    help="Scenario file (templates/scenarios/).",
-)
-@click.option(
-    "--tracker",
-    type=click.Choice(sorted(TRACKERS)),
-    default=DEFAULT_TRACKER,
-    show_default=True,
-    help="Circumnavigation strategy.",
-)
+@scenario_option(required=True, help_text="Scenario file (templates/scenarios/).")
+@tracker_option
 @click.option(
     "--seed",
     type=click.IntRange(min=0),

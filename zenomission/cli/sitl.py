@@ -1,28 +1,35 @@
-"""``zenomission sitl``: the vehicle stub served over MAVLink 2 on loopback."""
+"""``zenomission sitl``: the vehicle stub served over MAVLink 2 (or ROS 1) on loopback."""
 
 from __future__ import annotations
 
 import click
 
 from zenomission.cli.console import err_console
-from zenomission.cli.options import load_or_exit, load_scenario_or_exit, params_argument
+from zenomission.cli.options import (
+    load_or_exit,
+    load_scenario_or_exit,
+    master_option,
+    params_argument,
+    scenario_option,
+)
 
 
 @click.command("sitl")
 @params_argument
-@click.option(
-    "--scenario",
-    "scenario_file",
-    type=click.Path(dir_okay=False),
-    required=True,
-    help="Scenario file: the field the stub's sensor reads.",
-)
+@scenario_option(required=True, help_text="Scenario file: the field the stub's sensor reads.")
 @click.option(
     "--listen",
     default="udpin:127.0.0.1:14550",
     show_default=True,
     help="pymavlink URL to serve on (keep it on loopback for rehearsals).",
 )
+@click.option(
+    "--ros",
+    "use_ros",
+    is_flag=True,
+    help="Serve on Zeno's ROS 1 topics instead of MAVLink (needs a ROS master).",
+)
+@master_option
 @click.option(
     "--speedup",
     type=click.FloatRange(0.1, 1000),
@@ -42,31 +49,45 @@ from zenomission.cli.options import load_or_exit, load_scenario_or_exit, params_
     help="Test option: fraction of incoming mission messages dropped.",
 )
 def command(
-    params_file: str, scenario_file: str, listen: str, speedup: float, sysid: int, drop: float
+    params_file: str,
+    scenario_file: str,
+    listen: str,
+    use_ros: bool,
+    master_uri: str | None,
+    speedup: float,
+    sysid: int,
+    drop: float,
 ) -> None:
     """Serve the closed-loop vehicle stub as a MAVLink 2 vehicle (HEARTBEAT, position,
     attitude, the pollutant reading as NAMED_VALUE_FLOAT "POLLUT"; the mission protocol for
     MISSION, FENCE and RALLY; MISSION_START, DO_PAUSE_CONTINUE, DO_SET_MODE,
-    GET_HOME_POSITION). Ctrl-C stops it.
+    GET_HOME_POSITION), or with --ros as Zeno on its ROS 1 topics (/nav_status,
+    zeno/mm/*, percentuale_inquinante). Ctrl-C stops it.
 
     \b
-    Example:
+    Examples:
       zenomission sitl templates/laghetti_campo.yaml --scenario templates/scenarios/round.yaml \\
           --listen udpin:127.0.0.1:14550 --speedup 10
+      roscore -p 11311 &
+      zenomission sitl --ros templates/laghetti_campo.yaml --scenario templates/scenarios/round.yaml
     """
-    from zenomission.link.sitl import SitlVehicle
-
     params = load_or_exit(params_file, allow_order=True)
     scen = load_scenario_or_exit(scenario_file)
-    vehicle = SitlVehicle(
-        params,
-        scen,
-        listen,
-        speedup,
-        sysid,
-        drop,
-        log=lambda text: err_console.print(text, markup=False, highlight=False),
-    )
+
+    def log(text: str) -> None:
+        err_console.print(text, markup=False, highlight=False)
+
+    if use_ros:
+        from zenomission.ros.vehicle import serve
+
+        try:
+            serve(params, scen, speedup, master_uri, log=log)
+        except KeyboardInterrupt:
+            err_console.print("sitl --ros: stopped", highlight=False)
+        return
+    from zenomission.link.sitl import SitlVehicle
+
+    vehicle = SitlVehicle(params, scen, listen, speedup, sysid, drop, log=log)
     err_console.print(
         f"sitl: serving on {listen} (system {sysid}), {speedup:g} x real time; Ctrl-C stops",
         highlight=False,

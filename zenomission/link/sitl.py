@@ -21,7 +21,6 @@ from typing import Any
 import numpy as np
 from shapely.geometry import Point, Polygon
 
-from zenomission.geo import FastFrame
 from zenomission.link.mav import (
     CUSTOM_MODES,
     FENCE,
@@ -36,12 +35,10 @@ from zenomission.link.mav import (
     waypoints_of,
 )
 from zenomission.params import Params
-from zenomission.sim.field import Field
+from zenomission.sim.clock import StubClock
 from zenomission.sim.scenario import Scenario
-from zenomission.sim.sensor import Sensor
-from zenomission.sim.vehicle import CommandRefused, State, Vehicle
+from zenomission.sim.vehicle import CommandRefused, State
 
-NAV_HZ = 10.0
 FIRST_RETRY_S = 1.5
 RETRY_S = 0.25
 MAX_TRIES = 5
@@ -73,22 +70,13 @@ class SitlVehicle:
         log: Callable[[str], None] = print,
     ) -> None:
         self.params = params
-        self.fast = FastFrame(params.area.frame)
-        start = scenario.start_ll_deg or params.recovery_ll_deg
-        n0, e0 = self.fast.ll2ned(*start)
-        self.home = start
-        self.vehicle = Vehicle(self.fast.ll2ned, n0, e0)
+        self.world = StubClock(params, scenario)
+        self.fast = self.world.fast
+        self.home = self.world.home_ll_deg
+        self.vehicle = self.world.vehicle
         self.vehicle.on_reached = self._reached
         self.vehicle.on_state = lambda old, new: self._state_changed()
-        rng = np.random.default_rng(scenario.seed)
         self.drop_rng = np.random.default_rng([scenario.seed, 99])
-        freq = scenario.frequency_hz or params.frequency_hz
-        self.sensor = Sensor(
-            Field.from_scenario(scenario, self.fast),
-            scenario.std_perc if scenario.std_perc is not None else params.std_perc,
-            freq,
-            rng,
-        )
         self.conn = connect(url, sysid, 1)
         self.speedup = speedup
         self.drop = drop_mission_fraction
@@ -96,9 +84,6 @@ class SitlVehicle:
         self.stores: dict[int, list[Item]] = {t: [] for t in MISSION_TYPES}
         self.upload: Upload | None = None
         self.fence: Polygon | None = None
-        self.t_sim = 0.0
-        self.nav_k = 0
-        self.sen_k = 0
         #: The simulated clock starts at the first command from a ground station, so that a
         #: rehearsal does not depend on how long the operator took to connect.
         self.wall0: float | None = None
@@ -110,7 +95,7 @@ class SitlVehicle:
 
     # --- outgoing ---------------------------------------------------------------------------
     def _boot_ms(self) -> int:
-        return int(self.t_sim * 1000)
+        return int(self.world.t_s * 1000)
 
     def heartbeat(self) -> None:
         """HEARTBEAT: submarine, ArduPilot-style, custom_mode = the mission manager's state."""
@@ -130,7 +115,7 @@ class SitlVehicle:
     def status(self, text: str, severity: int = 4) -> None:
         """STATUSTEXT (warning by default) and the same line on the console."""
         self.conn.mav.statustext_send(severity, text[:50].encode())
-        self.log(f"t={self.t_sim:.1f}s {text}")
+        self.log(f"t={self.world.t_s:.1f}s {text}")
 
     def _state_changed(self) -> None:
         self.heartbeat()
@@ -281,7 +266,7 @@ class SitlVehicle:
                 Polygon([(it.y / 1e7, it.x / 1e7) for it in items]) if len(items) >= 3 else None
             )
         self._ack(msg, mavlink.MAV_MISSION_ACCEPTED, mission_type)
-        self.log(f"t={self.t_sim:.1f}s {TYPE_NAMES[mission_type]} uploaded: {len(items)} items")
+        self.log(f"t={self.world.t_s:.1f}s {TYPE_NAMES[mission_type]} uploaded: {len(items)} items")
         if mission_type == MISSION:
             self.mission_current()
 
@@ -336,24 +321,12 @@ class SitlVehicle:
         self.conn.mav.command_ack_send(cmd, result)
 
     # --- the clock -------------------------------------------------------------------------------
-    def _sim_step(self) -> None:
-        """Advance the simulated world to the next navigation or sensor instant."""
-        t_nav = self.nav_k / NAV_HZ
-        t_sen = self.sen_k / self.sensor.frequency_hz
-        t_next = min(t_nav, t_sen)
-        while self.t_sim < t_next - 1e-12:
-            dt = min(0.1, t_next - self.t_sim)
-            self.vehicle.advance(dt)
-            self.t_sim += dt
-        self.t_sim = t_next
-        if t_nav <= t_sen:
-            self.nav_k += 1
-            self.telemetry()
-            self._fence_check()
-        if t_sen <= t_nav:
-            self.sen_k += 1
-            c = self.sensor.read_percent(self.vehicle.n, self.vehicle.e, self.t_sim)
-            self.conn.mav.named_value_float_send(self._boot_ms(), b"POLLUT", c)
+    def _nav(self) -> None:
+        self.telemetry()
+        self._fence_check()
+
+    def _reading(self, c_pct: float) -> None:
+        self.conn.mav.named_value_float_send(self._boot_ms(), b"POLLUT", c_pct)
 
     def _fence_check(self) -> None:
         if self.fence is None or self.vehicle.state is not State.RUNNING:
@@ -396,10 +369,7 @@ class SitlVehicle:
             else:
                 self._request(up, len(up.items))
         target = (now - self.wall0) * self.speedup if self.wall0 is not None else 0.0
-        steps = 0
-        while self.t_sim + 1e-9 < target and steps < 200:
-            self._sim_step()
-            steps += 1
+        self.world.advance_to(target, self._nav, self._reading)
         if not self.peer_seen:
             return  # nobody to talk to yet (a udpin link learns its peer from the first message)
         if self.wall0 is None and now - self.last_heartbeat >= 1.0:

@@ -39,6 +39,13 @@ PHASES = ("explore", "approach", "circumnavigate", "reverse", "return", "done")
 KNOWN_PATCH_GROWTH_M = 6.0
 #: The safe return keeps this far (m) from every map cell at or above soglia.
 RETURN_MARGIN_M = 2.5
+#: Readings this fraction of soglia, this far (m) outside a patch gone round, mean it moved.
+MOVED_FRACTION = 0.8
+MOVED_DISTANCE_M = 2.0
+#: A moved patch is gone round again at most this many times.
+MAX_REVISITS = 3
+#: A vehicle within the border clearance first goes this far (m) inside it.
+BACK_INSIDE_M = 1.5
 
 
 @dataclass(frozen=True)
@@ -152,6 +159,7 @@ class Planner:
         #: The last readings: (t s, c percent, a m, b m), newest last.
         self.recent: deque[tuple[float, float, float, float]] = deque(maxlen=80)
         self.swept = False
+        self.revisits = 0
 
     # --- helpers for trackers --------------------------------------------------------
     def event(self, text: str) -> None:
@@ -222,7 +230,7 @@ class Planner:
             and self.t_s >= self.next_inspection_t
         ):
             self.next_inspection_t = self.t_s + self.inspect_period_s
-            if self.in_known_patch():
+            if self.in_known_patch() and not self.known_patch_moved():
                 return
             leg = self.tracker.detect(self)
             if leg is not None:
@@ -348,8 +356,7 @@ class Planner:
             return
         free = self.area.inner(self.params.border_clearance_m)
         router = Router(free, self.patches, RETURN_MARGIN_M)
-        here = into(free, np.array(self.pos_local))
-        routed: list[tuple[float, float]] = []
+        here, routed = self._route_start(self.params.border_clearance_m)
         skipped = 0
         for p in points_local_m:
             target = into(free, np.asarray(p, dtype=float))
@@ -367,6 +374,17 @@ class Planner:
             self.go_home()
             return
         self.sequencer.replace(self.waypoints(routed))
+
+    def _route_start(self, clearance_m: float) -> tuple[FloatArray, list[tuple[float, float]]]:
+        """Where a route inside the area shrunk by ``clearance_m`` begins, and the points to
+        fly first: the vehicle's position and none; or, if the vehicle is within the
+        clearance (it ended a leg at the border), a point BACK_INSIDE_M inside it, flown
+        first (nearer, it would count as reached at once and leave the vehicle heading out)."""
+        pos = np.array(self.pos_local)
+        if self.area.inner(clearance_m).covers(Point(pos)):
+            return pos, []
+        start = into(self.area.inner(clearance_m + BACK_INSIDE_M), pos)
+        return start, [(float(start[0]), float(start[1]))]
 
     def unvisited_sweep(self) -> list[tuple[float, float]]:
         """Transects (spacing 2 r) over the part of the area no reading covered, as Local points."""
@@ -415,21 +433,40 @@ class Planner:
         return unary_union(boxes)
 
     def remember_patch(self) -> None:
-        """Keep the patch just finished (the tracker's estimate and the map's cells at
-        sogliaAvvicinamento), so that detection ignores it and the return avoids it."""
-        region = unary_union(
-            [
-                self.tracker.patch_estimate(self),
-                self.patch_region(100.0 * self.params.soglia_avvicinamento),
-            ]
-        )
-        if not region.is_empty:
-            self.patches = unary_union([self.patches, region])
-            self.known_patches = self.patches.buffer(KNOWN_PATCH_GROWTH_M)
+        """Keep the patch just finished. Routes keep clear of the tracker's estimate and the
+        map's cells at soglia (:attr:`patches`); detection ignores readings within
+        KNOWN_PATCH_GROWTH_M of those and of the cells at sogliaAvvicinamento
+        (:attr:`known_patches`)."""
+        estimate = self.tracker.patch_estimate(self)
+        core = unary_union([estimate, self.patch_region()])
+        halo = self.patch_region(100.0 * self.params.soglia_avvicinamento)
+        if not core.is_empty:
+            self.patches = unary_union([self.patches, core])
+        if not core.is_empty or not halo.is_empty:
+            self.known_patches = unary_union(
+                [self.known_patches, unary_union([core, halo]).buffer(KNOWN_PATCH_GROWTH_M)]
+            )
 
     def in_known_patch(self) -> bool:
         """True if the vehicle is within a patch already gone round (grown by a margin)."""
         return not self.known_patches.is_empty and self.known_patches.covers(Point(self.pos_local))
+
+    def known_patch_moved(self) -> bool:
+        """True if the last second's readings reach MOVED_FRACTION x soglia although the vehicle
+        is MOVED_DISTANCE_M outside every patch gone round: a patch has drifted (or was
+        underestimated), and is to be gone round again (at most MAX_REVISITS times)."""
+        if self.revisits >= MAX_REVISITS:
+            return False
+        recent = [r[1] for r in self.recent if r[0] >= self.t_s - 1.0]
+        if not recent or sum(recent) / len(recent) < 100.0 * self.params.soglia * MOVED_FRACTION:
+            return False
+        if Point(self.pos_local).distance(self.patches) < MOVED_DISTANCE_M:
+            return False
+        self.revisits += 1
+        self.event(
+            "readings rise outside a patch already gone round: it has moved; going round again"
+        )
+        return True
 
     # --- going home -----------------------------------------------------------------------
     def go_home(self) -> None:
@@ -455,7 +492,6 @@ class Planner:
         map holds at or above soglia, inside the area shrunk by border_clearance."""
         rec = self.area.to_local(self.params.recovery_ll_deg)
         obstacle = unary_union([self.patches, self.patch_region()])
-        here = np.array(self.pos_local)
         path = None
         # Tighter and tighter: the full margin inside the clearance first; a vehicle in a
         # pocket between a patch and the border may need to hug both to get out.
@@ -467,7 +503,8 @@ class Planner:
             (0.3, min(0.2, clearance)),
         ):
             free = self.area.inner(clear)
-            path = Router(free, obstacle, margin).route(into(free, here), into(free, rec))
+            here, first = self._route_start(clear)
+            path = Router(free, obstacle, margin).route(here, into(free, rec))
             if path is not None:
                 if margin < RETURN_MARGIN_M:
                     self.event(
@@ -476,8 +513,9 @@ class Planner:
                 break
         if path is None:
             self.event("no return path keeps clear of the patch: going straight")
+            here, first = self._route_start(clearance)
             path = [here, into(self.area.inner(clearance), rec)]
-        pts = [(float(p[0]), float(p[1])) for p in path[1:]]
+        pts = first + [(float(p[0]), float(p[1])) for p in path[1:]]
         if math.dist(pts[-1], (float(rec[0]), float(rec[1]))) > 0.01:
             pts.append((float(rec[0]), float(rec[1])))
         return pts

@@ -14,9 +14,19 @@ commands (1.5 m and 3 m ahead). The tracked level is ``level_fraction`` x soglia
 that the path runs outside the soglia contour by a standoff that absorbs sensor noise
 and the vehicle's turning radius (v / omega_max = 1.4 m for Zeno).
 
-At the work-area border (the next waypoint would leave the area shrunk by
-border_clearance) the vehicle turns back, follows the contour the other way, and
-finishes at the border's second touch: the report's open case of a patch at the border.
+Two guards keep the vehicle out of the patch where the law alone reacts late: when the
+law turns away as hard as it can, the waypoints lie on an arc twice as tight (the
+vehicle slows down as it turns, and goes less deep); and a reading at or above soglia
+sends the vehicle straight down the gradient of the last readings (a plane fitted to
+them, when their positions span the plane), since turning alone can circle inside.
+
+At the work-area border (the nearest waypoint would leave the area shrunk by half the
+border_clearance) with readings still below 0.95 x soglia, the vehicle first squeezes:
+it tracks 0.95 x soglia, its waypoints kept inside the clearance, for up to 8 m, so that
+it passes between the border and a patch that does not touch it (a patch near a vertex
+leaves a gap narrower than clearance + standoff). Otherwise it turns back along its own
+track, follows the contour the other way, and at the border's second touch backs off it
+and finishes: the report's open case of a patch at the border.
 The loop is closed when the vehicle has turned through a full circle and is back
 within ``close_m`` of where it started tracking.
 """
@@ -28,12 +38,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
-from shapely.geometry import LineString, Point, Polygon
+from shapely.geometry import LineString, MultiPoint, Point, Polygon
 from shapely.geometry.base import BaseGeometry
-from shapely.ops import split
+from shapely.ops import nearest_points, split, unary_union
 from shapely.validation import make_valid
 
 from zenomission.planning.planner import Finished, Fly, Lost, Planner, Step
+from zenomission.route import into
 
 
 def fit_rate(t_s: np.ndarray, c: np.ndarray) -> tuple[float, float]:
@@ -43,6 +54,24 @@ def fit_rate(t_s: np.ndarray, c: np.ndarray) -> tuple[float, float]:
     tt = t_s - t_s[-1]
     slope, intercept = np.polyfit(tt, c, 1)
     return float(intercept), float(slope)
+
+
+def fit_circle(points_m: np.ndarray) -> tuple[float, float, float] | None:
+    """Least-squares circle through points (Kasa's algebraic fit): (centre a, centre b,
+    radius), all m; None for fewer than 3 points or points on a line."""
+    pts = np.asarray(points_m, dtype=float)
+    if len(pts) < 3:
+        return None
+    mean = pts.mean(axis=0)
+    x, y = (pts - mean).T
+    design = np.column_stack([2 * x, 2 * y, np.ones_like(x)])
+    (ca, cb, k), _, rank, _ = np.linalg.lstsq(design, x * x + y * y, rcond=None)
+    if rank < 3:
+        return None
+    r2 = k + ca * ca + cb * cb
+    if not np.isfinite(r2) or r2 <= 0:
+        return None
+    return float(ca + mean[0]), float(cb + mean[1]), float(math.sqrt(r2))
 
 
 def sliding_turn_rate(
@@ -101,6 +130,13 @@ class RobustTracker:
     eps_pct_s: float = 1.0
     replan_s: float = 0.5
     lookahead_m: tuple[float, ...] = (1.5, 3.0)
+    escape_speed_fraction: float = 0.5
+    escape_window_s: float = 4.0
+    border_fraction: float = 0.5
+    near_border_fraction: float = 0.95
+    squeeze_m: float = 8.0
+    squeeze_limit: float = 0.95
+    squeezing_at: float | None = None
     close_m: float = 2.5
     lost_s: float = 20.0
     max_circumnavigation_s: float = 1800.0
@@ -115,13 +151,17 @@ class RobustTracker:
     low_since: float | None = None
     border_hits: int = 0
     border_at_m: float = 0.0
+    border_at_index: int = 0
     turning_back: bool = False
     history: list[tuple[float, float]] = field(default_factory=list)
     #: (position, turned so far rad, travelled so far m) while circumnavigating.
     loop: list[tuple[tuple[float, float], float, float]] = field(default_factory=list)
 
     def _level(self, planner: Planner) -> float:
-        return 100.0 * planner.params.soglia * self.level_fraction
+        fraction = (
+            self.near_border_fraction if self.squeezing_at is not None else self.level_fraction
+        )
+        return 100.0 * planner.params.soglia * fraction
 
     def _estimate(self, planner: Planner) -> tuple[float, float]:
         window = max(self.window_s, 2.0 + 40.0 * planner.params.std_perc)
@@ -141,6 +181,8 @@ class RobustTracker:
         self.last_pos = None
         self.low_since = None
         self.border_hits = 0
+        self.border_at_index = 0
+        self.squeezing_at = None
         self.turning_back = False
         self.history = []
         self.loop = []
@@ -166,25 +208,76 @@ class RobustTracker:
             self.delta_pct,
             self.eps_pct_s,
         )
+        speed = planner.params.speed_mps
         a, b = planner.pos_local
-        pts = arc_points(
-            a, b, planner.yaw_local_rad, omega, planner.params.speed_mps, self.lookahead_m
-        )
-        inner = planner.area.inner(planner.params.border_clearance_m)
-        if not all(inner.covers(Point(p)) for p in pts):
+        # Following the contour, the vehicle may use half the border clearance: a patch
+        # near a vertex leaves a gap narrower than clearance + standoff.
+        inner = planner.area.inner(self.border_fraction * planner.params.border_clearance_m)
+        if c >= 100.0 * planner.params.soglia:
+            # Inside the soglia region: straight down the gradient of the recent readings,
+            # when they span enough of the plane to show it (turning alone can circle inside).
+            down = self._downhill(planner)
+            if down is not None:
+                pts = [(a + d * down[0], b + d * down[1]) for d in self.lookahead_m]
+                if all(inner.covers(Point(p)) for p in pts):
+                    self.next_replan_t = planner.t_s + self.replan_s
+                    return Fly(tuple(pts), phase)
+        if omega * self.direction <= -self.omega_max_rps * 0.999:
+            # Turning away as hard as the law allows: waypoints on an arc twice as tight,
+            # so that the vehicle slows down while it turns and goes less deep.
+            speed *= self.escape_speed_fraction
+        pts = arc_points(a, b, planner.yaw_local_rad, omega, speed, self.lookahead_m)
+        # The border is reached when the nearest lookahead point leaves the area (shrunk);
+        # farther ones extrapolate the turn of the moment and would stop the arc early.
+        keep = next((k for k, p in enumerate(pts) if not inner.covers(Point(p))), len(pts))
+        if keep == 0:
             return self._border(planner, pts)
+        pts = pts[:keep]
+        if self.squeezing_at is not None and self.travelled_m - self.squeezing_at > self.squeeze_m:
+            self.squeezing_at = None  # past the gap: back to the usual level
         self.next_replan_t = planner.t_s + self.replan_s
         return Fly(tuple(pts), phase)
 
+    def _downhill(self, planner: Planner) -> tuple[float, float] | None:
+        """Unit Local vector (a, b) down the plane fitted to the last ``escape_window_s`` of
+        readings, or None if their positions lie too near a line to show a gradient."""
+        recent = np.asarray(
+            [r for r in planner.recent if r[0] >= planner.t_s - self.escape_window_s]
+        )
+        if len(recent) < 10:
+            return None
+        xy = recent[:, 2:4] - recent[:, 2:4].mean(axis=0)
+        if np.linalg.svd(xy, compute_uv=False)[-1] / math.sqrt(len(xy)) < 0.2:
+            return None
+        design = np.column_stack([np.ones(len(xy)), xy])
+        (_, ga, gb), *_ = np.linalg.lstsq(design, recent[:, 1], rcond=None)
+        norm = math.hypot(ga, gb)
+        return (-ga / norm, -gb / norm) if norm > 1e-9 else None
+
     def _border(self, planner: Planner, ahead: list[tuple[float, float]]) -> Step:
+        c, _ = self._estimate(planner)
+        if self.start is not None and c < self.squeeze_limit * 100.0 * planner.params.soglia:
+            if self.squeezing_at is None:
+                # Below soglia yet: try a level closer to it, whose contour runs nearer the
+                # patch and may pass between the patch and the border (a patch near a
+                # vertex); meanwhile keep to the border.
+                self.squeezing_at = self.travelled_m
+                planner.event("border reached below soglia: squeezing between patch and border")
+            if self.travelled_m - self.squeezing_at < self.squeeze_m:
+                inner = planner.area.inner(planner.params.border_clearance_m)
+                near = [into(inner, np.asarray(p)) for p in ahead]
+                pts = [(float(q[0]), float(q[1])) for q in near]
+                pts = [p for p in pts if math.dist(p, planner.pos_local) > 0.5] or pts[-1:]
+                self.next_replan_t = planner.t_s + self.replan_s
+                return Fly(tuple(pts), "circumnavigate")
         if self.border_hits >= 1 and self.travelled_m - self.border_at_m > 5.0:
-            return Finished(
-                True,
-                "patch at the work-area border: the reachable arc was covered from border to border",
-            )
-        if self.border_hits == 0:
+            # The arc is covered; back off the border along the track before finishing, so
+            # that whatever comes next does not start with a turn towards the border.
+            self.border_hits = 2
+        elif self.border_hits == 0:
             self.border_hits = 1
             self.border_at_m = self.travelled_m
+            self.border_at_index = len(self.loop)
             self.direction = -self.direction
             planner.event(
                 "work-area border reached: turning back to follow the contour the other way"
@@ -194,6 +287,21 @@ class RobustTracker:
         back = [self.history[-k] for k in (6, 12, 18, 24, 30) if len(self.history) >= k]
         here = planner.pos_local
         if not back or math.dist(back[-1], here) < 1.5:
+            # Too little tracking so far: back along the last readings below the level
+            # (the exploration leg that led here).
+            level = self._level(planner)
+            back = []
+            inner = planner.area.inner(planner.params.border_clearance_m)
+            for _, c, pa, pb in reversed(planner.recent):
+                if (
+                    c < level
+                    and math.dist((pa, pb), here) >= 1.5 * (len(back) + 1)
+                    and inner.covers(Point(pa, pb))
+                ):
+                    back.append((pa, pb))
+                    if len(back) == 2:
+                        break
+        if not back:
             inner = planner.area.inner(planner.params.border_clearance_m)
             centre = inner.representative_point()
             d = math.dist((centre.x, centre.y), here)
@@ -201,6 +309,8 @@ class RobustTracker:
                 (here[0] + 2.0 * (centre.x - here[0]) / d, here[1] + 2.0 * (centre.y - here[1]) / d)
             ]
         self.turning_back = True
+        if self.border_hits == 2:
+            return Fly(tuple(back[:2]), "reverse", "arc covered: backing off the border")
         return Fly(tuple(back), "reverse", "turn back at the border")
 
     def update(self, planner: Planner) -> Step | None:
@@ -258,11 +368,14 @@ class RobustTracker:
         """The region the track flown round the patch encloses (Local m): the patch lies in it.
 
         A closed loop encloses it by itself. An arc from border to border (a patch at the
-        border) encloses it together with the border: the area is cut along the arc, both
-        ends extended across the border, and the piece whose map readings are highest is
-        the patch's side.
+        border) encloses it together with the border, within the arc's reach (see
+        :meth:`_arc_side`).
         """
         pts = [p for p, _, _ in self.loop]
+        if self.border_hits:
+            # From the first touch of the border to the second: the track before the first
+            # touch is flown again, the other way, after it.
+            pts = pts[self.border_at_index :]
         if len(pts) < 3:
             return Polygon()
         if self.border_hits == 0:
@@ -271,7 +384,40 @@ class RobustTracker:
         return self._arc_side(planner, pts)
 
     def _arc_side(self, planner: Planner, pts: list[tuple[float, float]]) -> BaseGeometry:
+        """The patch side of a border-to-border arc, bounded: the piece of the area on the
+        arc's patch side, cut down to the arc's convex hull and the circle fitted to the arc.
+        (The whole piece would be far too large when the arc closes off a corner: a
+        vehicle in the pocket between a patch and a vertex would then find no way out.)"""
         arr = np.asarray(pts)
+        side = self._patch_side(planner, arr)
+        if side is None:
+            poly = make_valid(Polygon(pts))
+            return poly if poly.area > 0 else Polygon()
+        # The arc ends a lookahead short of the border: the hull takes in the strip
+        # between its ends and the border, where the patch goes on.
+        ring = planner.area.polygon.exterior
+        feet = [nearest_points(ring, Point(p))[0] for p in (arr[0], arr[-1])]
+        bound = [MultiPoint([*map(tuple, arr), *((f.x, f.y) for f in feet)]).convex_hull]
+        circle = fit_circle(arr)
+        span = float(np.max(np.hypot(*(arr - arr[0]).T)))
+        if circle is not None and circle[2] <= 2.0 * span and side.covers(Point(circle[:2])):
+            bound.append(Point(circle[:2]).buffer(circle[2]))
+        else:
+            # A nearly straight arc (a vehicle in the pocket between a patch and a corner
+            # sees only a flat stretch of the contour): a disk as wide as the arc is long,
+            # on the patch's side of it.
+            chord = arr[-1] - arr[0]
+            normal = np.array([-chord[1], chord[0]]) / max(float(np.hypot(*chord)), 1e-9)
+            mid = (arr[0] + arr[-1]) / 2
+            if not side.covers(Point(mid + 0.5 * normal)):
+                normal = -normal
+            bound.append(Point(mid + span * normal).buffer(span))
+        estimate = make_valid(side.intersection(unary_union(bound)))
+        return estimate if estimate.area > 0 else side
+
+    def _patch_side(self, planner: Planner, arr: np.ndarray) -> BaseGeometry | None:
+        """Of the pieces the arc (both ends extended across the border) cuts the area into,
+        the one whose map readings are highest; None if the arc does not cut the area."""
         reach = max(planner.area.extent_m)
 
         def extend(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -290,14 +436,13 @@ class RobustTracker:
         )
         pieces = [g for g in getattr(split(planner.area.polygon, line), "geoms", []) if g.area > 0]
         if len(pieces) < 2:
-            poly = make_valid(Polygon(pts))
-            return poly if poly.area > 0 else Polygon()
+            return None
         maps = planner.maps
         virtual = maps.virtual
+        cells = np.argwhere(virtual >= 0)
+        centres = (cells + 0.5) * np.array([maps.cell_a, maps.cell_b])
         best, best_score = pieces[0], -1.0
         for piece in pieces:
-            cells = np.argwhere(virtual >= 0)
-            centres = (cells + 0.5) * np.array([maps.cell_a, maps.cell_b])
             inside = shapely.contains_xy(piece, centres[:, 0], centres[:, 1])
             score = (
                 float(virtual[cells[inside, 0], cells[inside, 1]].mean()) if inside.any() else 0.0
@@ -309,4 +454,9 @@ class RobustTracker:
     def next(self, planner: Planner) -> Step:
         """The short list ran out (or the turn-back was reached): plan again."""
         self.turning_back = False
+        if self.border_hits == 2:
+            return Finished(
+                True,
+                "patch at the work-area border: the reachable arc was covered from border to border",
+            )
         return self._leg(planner, "circumnavigate" if self.start is not None else "approach")

@@ -117,6 +117,34 @@ class Maps:
         np.add.at(self.wsum.reshape(-1), idx, w * c)
         self._queue.clear()
 
+    def load_grids(
+        self,
+        virtual: FloatArray,
+        reliable: FloatArray | None = None,
+        flag: FloatArray | None = None,
+    ) -> None:
+        """Replace the maps by the mapping team's (arrays of the grid's shape, OccupancyGrid
+        values: virtual percent or -1, reliable 0..100, flag 100 / 0 / -1).
+
+        The accumulated weight is recovered from the reliability by inverting its rule (so
+        that readings added afterwards weigh in as they would have), 1 where it is not given.
+        """
+        self._queue.clear()
+        measured = virtual >= 0
+        if reliable is None:
+            weight = np.where(measured, 1.0, 0.0)
+        else:
+            rel = np.clip(reliable, 0.0, 99.9) / 100.0
+            weight = np.where(measured, -RELIABILITY_WEIGHT * np.log1p(-rel), 0.0)
+        self.weight = weight
+        self.wsum = np.where(measured, virtual, 0.0) * weight
+        self.visited = np.zeros_like(self.visited)
+        if reliable is not None:
+            self.visited |= measured & (reliable >= 100)
+        if flag is not None:
+            self.visited |= flag >= 100
+        self.flag = np.where(self.inside, np.where(self.visited, 100, 0), -1).astype(np.int8)
+
     def _virtual(self, w: FloatArray, s: FloatArray) -> FloatArray:
         out = np.full(w.shape, -1.0)
         np.divide(s, w, out=out, where=w > 0)

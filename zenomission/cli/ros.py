@@ -1,0 +1,104 @@
+"""``zenomission ros``: the online planner as a ROS 1 node on Zeno's topics."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import click
+
+from zenomission.cli.console import console, err_console
+from zenomission.cli.options import (
+    connect_timeout_option,
+    force_option,
+    load_or_exit,
+    load_scenario_or_exit,
+    log_option,
+    master_option,
+    max_time_option,
+    params_argument,
+    scenario_option,
+    summary_option,
+    tracker_option,
+)
+from zenomission.cli.simulate import check_outputs
+from zenomission.fileio import write_atomic
+from zenomission.planning.trackers import TRACKERS
+
+
+@click.command("ros")
+@params_argument
+@tracker_option
+@scenario_option(
+    required=False,
+    help_text="Virtual sensor on this scenario's field: the node samples it at each "
+    "navigation message and publishes percentuale_inquinante, as the sensing team did.",
+)
+@click.option(
+    "--bag",
+    "bag_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Record every topic of the run to this ROS 1 bag.",
+)
+@master_option
+@log_option
+@summary_option
+@max_time_option
+@connect_timeout_option
+@force_option
+def command(
+    params_file: str,
+    tracker: str,
+    scenario_file: str | None,
+    bag_file: str | None,
+    master_uri: str | None,
+    log_file: str,
+    summary_file: str | None,
+    max_time_s: float,
+    connect_timeout_s: float,
+    force: bool,
+) -> None:
+    """Run the online planner as a rospy node on Zeno's topics: /nav_status and
+    zeno/mm/mission_status in, the readings (percentuale_inquinante) or the mapping team's
+    maps in, WaypointLists and start/pause/delete out, /posWay and (when it builds them
+    itself) the three maps out. Logs as simulate does; Ctrl-C pauses the vehicle.
+
+    \b
+    Example (three terminals):
+      roscore -p 11311
+      zenomission sitl --ros templates/laghetti_campo.yaml --scenario templates/scenarios/round.yaml
+      zenomission ros templates/laghetti_campo.yaml --log ros.jsonl --bag ros.bag
+    """
+    from zenomission.ros.node import run_node
+    from zenomission.sim.score import summary
+
+    check_outputs([log_file, summary_file, bag_file], force)
+    params = load_or_exit(params_file, allow_order=True)
+    scen = load_scenario_or_exit(scenario_file) if scenario_file else None
+
+    def say(text: str) -> None:
+        err_console.print(text, markup=False, highlight=False)
+
+    result = run_node(
+        params,
+        TRACKERS[tracker](),
+        scen,
+        Path(bag_file) if bag_file else None,
+        master_uri,
+        max_time_s,
+        connect_timeout_s,
+        say,
+        force=force,
+    )
+    write_atomic(log_file, "\n".join(result.log_lines()) + "\n", force=force)
+    if summary_file:
+        write_atomic(summary_file, json.dumps(summary(result), indent=2) + "\n", force=force)
+    if result.interrupted:
+        console.print(f"ros: interrupted, vehicle paused; wrote {log_file}")
+        sys.exit(130)
+    phase = result.planner.phase if result.planner else "-"
+    console.print(
+        f"ros: phase {phase}; wrote {log_file}" + (f" and {bag_file}" if bag_file else "")
+    )

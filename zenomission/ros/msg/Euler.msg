@@ -1,0 +1,3 @@
+float64 roll
+float64 pitch
+float64 yaw

@@ -1,0 +1,4 @@
+float64 w
+float64 x
+float64 y
+float64 z

@@ -1,0 +1,68 @@
+"""The vehicle stub with its sensor on a simulated clock, for stubs served to other processes.
+
+Navigation instants come at ``NAV_HZ`` and readings at the sensor's frequency, each at
+exact multiples of its period, as in :func:`zenomission.sim.run.simulate`; the vehicle
+is integrated between them in steps of at most ``MAX_STEP_S``. ``sitl`` (MAVLink) and
+``sitl --ros`` drive it to the wall clock times their speed-up.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from zenomission.geo import FastFrame
+from zenomission.params import Params
+from zenomission.sim.field import Field
+from zenomission.sim.run import MAX_STEP_S, NAV_HZ
+from zenomission.sim.scenario import Scenario
+from zenomission.sim.sensor import Sensor
+from zenomission.sim.vehicle import Vehicle
+
+
+class StubClock:
+    """A :class:`Vehicle` at the scenario's start and a :class:`Sensor` on its field."""
+
+    def __init__(self, params: Params, scenario: Scenario) -> None:
+        self.fast = FastFrame(params.area.frame)
+        self.home_ll_deg = scenario.start_ll_deg or params.recovery_ll_deg
+        n0, e0 = self.fast.ll2ned(*self.home_ll_deg)
+        self.vehicle = Vehicle(self.fast.ll2ned, n0, e0)
+        self.sensor = Sensor(
+            Field.from_scenario(scenario, self.fast),
+            scenario.std_perc if scenario.std_perc is not None else params.std_perc,
+            scenario.frequency_hz or params.frequency_hz,
+            np.random.default_rng(scenario.seed),
+        )
+        self.t_s = 0.0
+        self._nav_k = 0
+        self._sen_k = 0
+
+    def advance_to(
+        self,
+        target_s: float,
+        on_nav: Callable[[], None],
+        on_reading: Callable[[float], None],
+        max_events: int = 200,
+    ) -> None:
+        """Advance to ``target_s`` (s), calling ``on_nav()`` at each navigation instant and
+        ``on_reading(c_pct)`` at each sensor instant (at most ``max_events`` of them)."""
+        for _ in range(max_events):
+            t_nav = self._nav_k / NAV_HZ
+            t_sen = self._sen_k / self.sensor.frequency_hz
+            t_next = min(t_nav, t_sen)
+            if t_next > target_s:
+                return
+            while self.t_s < t_next - 1e-12:
+                dt = min(MAX_STEP_S, t_next - self.t_s)
+                self.vehicle.advance(dt)
+                self.t_s += dt
+            self.t_s = t_next
+            if t_nav <= t_sen:  # navigation first when both are due, as in simulate
+                self._nav_k += 1
+                on_nav()
+            if t_sen <= t_nav:
+                self._sen_k += 1
+                v = self.vehicle
+                on_reading(self.sensor.read_percent(v.n, v.e, self.t_s))
