@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import socket
 import subprocess
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -30,20 +33,55 @@ def lake() -> Params:
     return params
 
 
-def run_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+def _user_env(env: dict[str, str] | None) -> dict[str, str]:
+    out = dict(os.environ if env is None else env)
+    out.pop("ZENOMISSION_DEBUG", None)
+    out["COLUMNS"] = "120"
+    return out
+
+
+def run_cli(
+    *args: str, cwd: Path | None = None, env: dict[str, str] | None = None, timeout_s: float = 120
+) -> subprocess.CompletedProcess[str]:
     """Run ``python -m zenomission ARGS`` in a subprocess, as a user would, bounded in time."""
-    env = dict(os.environ)
-    env.pop("ZENOMISSION_DEBUG", None)
-    env["COLUMNS"] = "120"
     return subprocess.run(
         [sys.executable, "-m", "zenomission", *args],
         capture_output=True,
         text=True,
         cwd=cwd or ROOT,
-        env=env,
-        timeout=120,
+        env=_user_env(env),
+        timeout=timeout_s,
         check=False,
     )
+
+
+@contextlib.contextmanager
+def background(*args: str, env: dict[str, str] | None = None) -> Iterator[subprocess.Popen[str]]:
+    """``python -m zenomission ARGS`` running while the block runs; stopped on the way out
+    (Ctrl-C, then killed after 10 s), whatever happens in the block."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "zenomission", *args],
+        cwd=ROOT,
+        env=_user_env(env),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        yield proc
+    finally:
+        stop(proc)
+
+
+def stop(proc: subprocess.Popen[str]) -> None:
+    """Stop a process started by a test: SIGINT, then SIGKILL after 10 s."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=10)
 
 
 def free_port(kind: str = "udp") -> int:

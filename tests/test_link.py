@@ -4,20 +4,19 @@ stopped here, bounded in time, on 127.0.0.1 only."""
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import shutil
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
+from contextlib import AbstractContextManager
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from conftest import ROOT, free_port, phases_of, run_cli
+from conftest import ROOT, background, free_port, phases_of, run_cli
 from zenomission.export.readers import read_plan
 from zenomission.geo import distance_m
 
@@ -25,38 +24,21 @@ LAKE = "templates/laghetti_campo.yaml"
 ROUND = "templates/scenarios/round.yaml"
 
 
-@contextlib.contextmanager
-def sitl(port: int, *extra: str, speedup: str = "20") -> Iterator[subprocess.Popen[str]]:
-    """``zenomission sitl`` on 127.0.0.1:port, stopped (then killed) on the way out."""
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "zenomission",
-            "sitl",
-            LAKE,
-            "--scenario",
-            ROUND,
-            "--listen",
-            f"udpin:127.0.0.1:{port}",
-            "--speedup",
-            speedup,
-            *extra,
-        ],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
+def sitl(
+    port: int, *extra: str, speedup: str = "20"
+) -> AbstractContextManager[subprocess.Popen[str]]:
+    """``zenomission sitl`` on 127.0.0.1:port, stopped on the way out."""
+    return background(
+        "sitl",
+        LAKE,
+        "--scenario",
+        ROUND,
+        "--listen",
+        f"udpin:127.0.0.1:{port}",
+        "--speedup",
+        speedup,
+        *extra,
     )
-    try:
-        yield proc
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=10)
 
 
 def _path(log: Path) -> tuple[np.ndarray, list[str]]:

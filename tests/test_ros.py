@@ -5,20 +5,19 @@ with ZENOMISSION_REQUIRE_ROS=1 (set by .ci/run) a missing ROS fails them instead
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
 from collections.abc import Iterator
+from contextlib import AbstractContextManager
 from pathlib import Path
 
 import pytest
 import yaml
 
-from conftest import ROOT, free_port, phases_of, run_cli
+from conftest import ROOT, background, free_port, phases_of, run_cli, stop
 from zenomission.geo import distance_m
 from zenomission.ros.env import RosUnavailable, check_master, ros_available
 
@@ -41,16 +40,6 @@ def _ros_env(tmp: Path, uri: str) -> dict[str, str]:
     )
     env.pop("ZENOMISSION_DEBUG", None)
     return env
-
-
-def _stop(proc: subprocess.Popen[str]) -> None:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=10)
 
 
 @pytest.fixture()
@@ -79,35 +68,14 @@ def master(tmp_path: Path) -> Iterator[tuple[str, dict[str, str]]]:
                 time.sleep(0.2)
         yield uri, env
     finally:
-        _stop(core)
+        stop(core)
 
 
-@contextlib.contextmanager
-def ros_stub(env: dict[str, str], speedup: str = "10") -> Iterator[subprocess.Popen[str]]:
+def ros_stub(
+    env: dict[str, str], speedup: str = "10"
+) -> AbstractContextManager[subprocess.Popen[str]]:
     """``zenomission sitl --ros`` on the round scenario, stopped on the way out."""
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "zenomission",
-            "sitl",
-            "--ros",
-            LAKE,
-            "--scenario",
-            ROUND,
-            "--speedup",
-            speedup,
-        ],
-        cwd=ROOT,
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    try:
-        yield proc
-    finally:
-        _stop(proc)
+    return background("sitl", "--ros", LAKE, "--scenario", ROUND, "--speedup", speedup, env=env)
 
 
 def test_ros_node_flies_the_stub_as_simulate_does_and_records_a_bag(
@@ -125,32 +93,23 @@ def test_ros_node_flies_the_stub_as_simulate_does_and_records_a_bag(
             text=True,
         )
         try:
-            node = subprocess.run(
-                [
-                    sys.executable,
-                    "-m",
-                    "zenomission",
-                    "ros",
-                    LAKE,
-                    "--tracker",
-                    "backup",
-                    "--log",
-                    str(log),
-                    "--bag",
-                    str(bag),
-                    "--connect-timeout",
-                    "30",
-                ],
-                cwd=ROOT,
+            node = run_cli(
+                "ros",
+                LAKE,
+                "--tracker",
+                "backup",
+                "--log",
+                str(log),
+                "--bag",
+                str(bag),
+                "--connect-timeout",
+                "30",
                 env=env,
-                capture_output=True,
-                text=True,
-                timeout=240,
-                check=False,
+                timeout_s=240,
             )
             echo.wait(timeout=20)
         finally:
-            _stop(echo)
+            stop(echo)
     assert node.returncode == 0, node.stderr
     assert "ros: phase done" in node.stdout
     sim_log = tmp_path / "sim.jsonl"
@@ -238,24 +197,15 @@ def test_no_master_is_a_clear_error_not_a_hang(tmp_path: Path) -> None:
     assert _missing is None, _missing
     uri = f"http://127.0.0.1:{free_port('tcp')}"
     started = time.monotonic()
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "zenomission",
-            "ros",
-            LAKE,
-            "--log",
-            str(tmp_path / "x.jsonl"),
-            "--master",
-            uri,
-        ],
-        cwd=ROOT,
+    proc = run_cli(
+        "ros",
+        LAKE,
+        "--log",
+        str(tmp_path / "x.jsonl"),
+        "--master",
+        uri,
         env=_ros_env(tmp_path, uri),
-        capture_output=True,
-        text=True,
-        timeout=60,
-        check=False,
+        timeout_s=60,
     )
     assert proc.returncode == 1
     assert f"no ROS master answers at {uri}" in proc.stderr
@@ -268,3 +218,42 @@ def _marta_path() -> str:
     from zenomission.ros.messages import python_path
 
     return python_path()
+
+
+def test_with_a_scenario_the_node_is_its_own_sensing_team(
+    master: tuple[str, dict[str, str]], tmp_path: Path
+) -> None:
+    """--scenario: readings sampled from the field at the navigation messages (the stub's
+    own readings are not listened to), published for the others, and the patch found."""
+    _, env = master
+    log, bag = tmp_path / "ros.jsonl", tmp_path / "ros.bag"
+    with ros_stub(env, speedup="20"):
+        node = run_cli(
+            "ros",
+            LAKE,
+            "--scenario",
+            ROUND,
+            "--log",
+            str(log),
+            "--bag",
+            str(bag),
+            "--max-time",
+            "150",
+            env=env,
+            timeout_s=120,
+        )
+    assert node.returncode == 0, node.stderr
+    recs = [json.loads(line) for line in log.read_text().splitlines()]
+    events = " ".join(r.get("event", "") for r in recs)
+    assert "patch detected" in events
+    assert max(r["c"] for r in recs) >= 40.0
+    info = subprocess.run(
+        ["rosbag", "info", "--yaml", str(bag)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=True,
+    )
+    counts = {t["topic"]: t["messages"] for t in yaml.safe_load(info.stdout)["topics"]}
+    assert counts["/percentuale_inquinante"] == len(recs)

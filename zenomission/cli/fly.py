@@ -2,27 +2,20 @@
 
 from __future__ import annotations
 
-import json
-import sys
-
 import click
 
-from zenomission.cli.console import console, err_console
+from zenomission.cli.console import err_console
 from zenomission.cli.options import (
     connect_option,
-    connect_timeout_option,
-    force_option,
     load_or_exit,
     load_scenario_or_exit,
-    log_option,
-    max_time_option,
     params_argument,
+    remote_run_options,
     scenario_option,
-    summary_option,
     tracker_option,
+    write_remote_run,
 )
 from zenomission.cli.simulate import check_outputs
-from zenomission.fileio import write_atomic
 from zenomission.planning.trackers import TRACKERS
 
 
@@ -34,11 +27,7 @@ from zenomission.planning.trackers import TRACKERS
     help_text="Virtual sensor on this scenario's field (for a vehicle without the sensor).",
 )
 @tracker_option
-@log_option
-@summary_option
-@max_time_option
-@connect_timeout_option
-@force_option
+@remote_run_options
 def command(
     params_file: str,
     url: str,
@@ -60,7 +49,6 @@ def command(
       zenomission fly templates/laghetti_campo.yaml --connect udpout:127.0.0.1:14550 --log fly.jsonl
     """
     from zenomission.link.fly import fly
-    from zenomission.sim.score import summary
 
     check_outputs([log_file, summary_file], force)
     params = load_or_exit(params_file, allow_order=True)
@@ -69,10 +57,4 @@ def command(
         scen = load_scenario_or_exit(scenario_file)
     say = lambda text: err_console.print(text, markup=False, highlight=False)  # noqa: E731
     result = fly(params, url, TRACKERS[tracker](), scen, max_time_s, connect_timeout_s, say)
-    write_atomic(log_file, "\n".join(result.log_lines()) + "\n", force=force)
-    if summary_file:
-        write_atomic(summary_file, json.dumps(summary(result), indent=2) + "\n", force=force)
-    if result.interrupted:
-        console.print(f"fly: interrupted, vehicle paused; wrote {log_file}")
-        sys.exit(130)
-    console.print(f"fly: phase {result.planner.phase if result.planner else '-'}; wrote {log_file}")
+    write_remote_run("fly", result, log_file, summary_file, force)

@@ -152,6 +152,32 @@ max_time_option = click.option(
 )
 
 
+def remote_run_options(f: Callable[..., Any]) -> Callable[..., Any]:
+    """--log, --summary, --max-time, --connect-timeout and --force: what ``fly`` and ``ros``
+    share."""
+    return log_option(summary_option(max_time_option(connect_timeout_option(force_option(f)))))
+
+
+def write_remote_run(
+    command: str, result: Any, log_file: str, summary_file: str | None, force: bool, extra: str = ""
+) -> None:
+    """Write a ``fly`` or ``ros`` run's log (and summary) and say how it ended; exit 130 if
+    the operator interrupted it (the vehicle was paused)."""
+    import json
+
+    from zenomission.fileio import write_atomic
+    from zenomission.sim.score import summary
+
+    write_atomic(log_file, "\n".join(result.log_lines()) + "\n", force=force)
+    if summary_file:
+        write_atomic(summary_file, json.dumps(summary(result), indent=2) + "\n", force=force)
+    if result.interrupted:
+        click.echo(f"{command}: interrupted, vehicle paused; wrote {log_file}{extra}")
+        sys.exit(130)
+    phase = result.planner.phase if result.planner else "-"
+    click.echo(f"{command}: phase {phase}; wrote {log_file}{extra}")
+
+
 def scenario_option(required: bool, help_text: str) -> Callable[..., Any]:
     """``--scenario FILE`` (the scenario's field, start and sensor), required or not."""
     return click.option(

@@ -2,28 +2,22 @@
 
 from __future__ import annotations
 
-import json
-import sys
 from pathlib import Path
 
 import click
 
-from zenomission.cli.console import console, err_console
+from zenomission.cli.console import err_console
 from zenomission.cli.options import (
-    connect_timeout_option,
-    force_option,
     load_or_exit,
     load_scenario_or_exit,
-    log_option,
     master_option,
-    max_time_option,
     params_argument,
+    remote_run_options,
     scenario_option,
-    summary_option,
     tracker_option,
+    write_remote_run,
 )
 from zenomission.cli.simulate import check_outputs
-from zenomission.fileio import write_atomic
 from zenomission.planning.trackers import TRACKERS
 
 
@@ -43,11 +37,7 @@ from zenomission.planning.trackers import TRACKERS
     help="Record every topic of the run to this ROS 1 bag.",
 )
 @master_option
-@log_option
-@summary_option
-@max_time_option
-@connect_timeout_option
-@force_option
+@remote_run_options
 def command(
     params_file: str,
     tracker: str,
@@ -72,7 +62,6 @@ def command(
       zenomission ros templates/laghetti_campo.yaml --log ros.jsonl --bag ros.bag
     """
     from zenomission.ros.node import run_node
-    from zenomission.sim.score import summary
 
     check_outputs([log_file, summary_file, bag_file], force)
     params = load_or_exit(params_file, allow_order=True)
@@ -92,13 +81,6 @@ def command(
         say,
         force=force,
     )
-    write_atomic(log_file, "\n".join(result.log_lines()) + "\n", force=force)
-    if summary_file:
-        write_atomic(summary_file, json.dumps(summary(result), indent=2) + "\n", force=force)
-    if result.interrupted:
-        console.print(f"ros: interrupted, vehicle paused; wrote {log_file}")
-        sys.exit(130)
-    phase = result.planner.phase if result.planner else "-"
-    console.print(
-        f"ros: phase {phase}; wrote {log_file}" + (f" and {bag_file}" if bag_file else "")
+    write_remote_run(
+        "ros", result, log_file, summary_file, force, f" and {bag_file}" if bag_file else ""
     )
