@@ -56,32 +56,39 @@ def run_cli(
 
 
 @contextlib.contextmanager
-def background(*args: str, env: dict[str, str] | None = None) -> Iterator[subprocess.Popen[str]]:
-    """``python -m zenomission ARGS`` running while the block runs; stopped on the way out
-    (Ctrl-C, then killed after 10 s), whatever happens in the block."""
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "zenomission", *args],
-        cwd=ROOT,
-        env=_user_env(env),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    try:
-        yield proc
-    finally:
-        stop(proc)
+def background(
+    *args: str, env: dict[str, str] | None = None, output: Path | None = None
+) -> Iterator[subprocess.Popen[str]]:
+    """``python -m zenomission ARGS`` running while the block runs, its output to ``output``
+    (or discarded: an unread pipe would block a chatty process); stopped on the way out."""
+    with open(output or os.devnull, "w") as sink:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "zenomission", *args],
+            cwd=ROOT,
+            env=_user_env(env),
+            stdout=sink,
+            stderr=subprocess.STDOUT,
+            text=True,
+            start_new_session=True,
+        )
+        try:
+            yield proc
+        finally:
+            stop(proc)
 
 
 def stop(proc: subprocess.Popen[str]) -> None:
-    """Stop a process started by a test: SIGINT, then SIGKILL after 10 s."""
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=10)
+    """Stop a process a test started with ``start_new_session=True``, and its children
+    (roscore's rosmaster and rosout): SIGINT to the group, SIGKILL after 10 s."""
+    if proc.poll() is not None:
+        return
+    group = os.getpgid(proc.pid)
+    os.killpg(group, signal.SIGINT)
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        os.killpg(group, signal.SIGKILL)
+        proc.wait(timeout=10)
 
 
 def free_port(kind: str = "udp") -> int:

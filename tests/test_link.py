@@ -25,7 +25,7 @@ ROUND = "templates/scenarios/round.yaml"
 
 
 def sitl(
-    port: int, *extra: str, speedup: str = "20"
+    port: int, *extra: str, speedup: str = "20", output: Path | None = None
 ) -> AbstractContextManager[subprocess.Popen[str]]:
     """``zenomission sitl`` on 127.0.0.1:port, stopped on the way out."""
     return background(
@@ -38,6 +38,7 @@ def sitl(
         "--speedup",
         speedup,
         *extra,
+        output=output,
     )
 
 
@@ -97,7 +98,8 @@ def test_fly_against_sitl_completes_the_same_mission_as_simulate(tmp_path: Path)
 
 def test_upload_with_20_percent_loss_then_read_back(tmp_path: Path) -> None:
     port = free_port()
-    with sitl(port, "--drop-mission", "0.2", speedup="5") as server:
+    server_log = tmp_path / "sitl.log"
+    with sitl(port, "--drop-mission", "0.2", speedup="5", output=server_log):
         proc = run_cli(
             "upload",
             "plans/laghetti_campo_from_V2.plan",
@@ -109,9 +111,7 @@ def test_upload_with_20_percent_loss_then_read_back(tmp_path: Path) -> None:
         for kind, n in (("MISSION", 11), ("FENCE", 4), ("RALLY", 1)):
             assert f"{kind}: {n} items uploaded and confirmed" in proc.stdout
         assert "mission started" in proc.stdout
-        server.terminate()
-        out, _ = server.communicate(timeout=10)
-    assert "MISSION uploaded: 11 items" in out
+    assert "MISSION uploaded: 11 items" in server_log.read_text()
 
 
 def test_upload_refused_item_is_exit_1(tmp_path: Path) -> None:
@@ -178,7 +178,7 @@ def test_mavproxy_drives_sitl(tmp_path: Path) -> None:
     assert run_cli("plan", LAKE, "--start", "43.70600,10.47500", "-o", str(made)).returncode == 0
     saved = tmp_path / "saved.waypoints"
     port = free_port()
-    with sitl(port, speedup="50") as server:
+    with sitl(port, speedup="50"):
         mav = subprocess.Popen(
             [
                 "mavproxy.py",
@@ -240,7 +240,6 @@ def test_mavproxy_drives_sitl(tmp_path: Path) -> None:
             except subprocess.TimeoutExpired:
                 mav.kill()
                 mav.wait(timeout=10)
-        server.terminate()
     a = [ln.split("\t") for ln in made.read_text().splitlines()[1:]]
     b = [ln.split("\t") for ln in saved.read_text().splitlines()[1:]]
     assert len(a) == len(b) == 11

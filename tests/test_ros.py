@@ -55,6 +55,7 @@ def master(tmp_path: Path) -> Iterator[tuple[str, dict[str, str]]]:
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         text=True,
+        start_new_session=True,
     )
     try:
         deadline = time.monotonic() + 30
@@ -91,6 +92,7 @@ def test_ros_node_flies_the_stub_as_simulate_does_and_records_a_bag(
             stdout=echo_file,
             stderr=subprocess.STDOUT,
             text=True,
+            start_new_session=True,
         )
         try:
             node = run_cli(

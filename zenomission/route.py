@@ -79,7 +79,7 @@ class Router:
             ]
         pts.sort(key=lambda p: float(np.hypot(*(p - a))))
         outward = [p for p in pts if self._outward(a, p)]
-        return outward[:24] or pts[:1] or [a]
+        return outward[:24] or pts[:24] or [a]
 
     def _outward(self, a: FloatArray, b: FloatArray, step_m: float = 0.5) -> bool:
         """True if the straight leg a -> b never goes deeper into the patch than it already

@@ -47,11 +47,8 @@ class Session:
         self.sensor: Sensor | None = None
         if scenario is not None:
             self.result.field_ = Field.from_scenario(scenario, self.fast)
-            self.sensor = Sensor(
-                self.result.field_,
-                scenario.std_perc if scenario.std_perc is not None else params.std_perc,
-                scenario.frequency_hz or params.frequency_hz,
-                np.random.default_rng(scenario.seed),
+            self.sensor = Sensor.for_scenario(
+                self.result.field_, scenario, params, np.random.default_rng(scenario.seed)
             )
         self._pending: list[str] = []
         self.link = make_link(lambda text: self.log(self.planner.t_s, text))
@@ -116,7 +113,8 @@ class Session:
             say("link restored")
 
     def finish(self, max_time_s: float) -> RunResult:
-        """The run, with the events not yet attached put on its last record."""
+        """The run, with the events not yet attached put on its last record; it timed out if
+        it is not done and the vehicle's clock reached ``max_time_s`` (s)."""
         r = self.result
         r.timed_out = (
             self.planner.phase != "done" and (self.nav.t_s if self.nav else 0.0) >= max_time_s

@@ -368,8 +368,8 @@ class SitlVehicle:
                 self.upload = None
             else:
                 self._request(up, len(up.items))
-        target = (now - self.wall0) * self.speedup if self.wall0 is not None else 0.0
-        self.world.advance_to(target, self._nav, self._reading)
+        if self.wall0 is not None:  # the clock has not started before the first command
+            self.world.advance_to((now - self.wall0) * self.speedup, self._nav, self._reading)
         if not self.peer_seen:
             return  # nobody to talk to yet (a udpin link learns its peer from the first message)
         if self.wall0 is None and now - self.last_heartbeat >= 1.0:

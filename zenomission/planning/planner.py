@@ -230,10 +230,16 @@ class Planner:
             and self.t_s >= self.next_inspection_t
         ):
             self.next_inspection_t = self.t_s + self.inspect_period_s
-            if self.in_known_patch() and not self.known_patch_moved():
-                return
+            moved = False
+            if self.in_known_patch():
+                moved = self.known_patch_moved()
+                if not moved:
+                    return
             leg = self.tracker.detect(self)
             if leg is not None:
+                if moved:
+                    self.revisits += 1
+                    self.event("a patch gone round has moved (or was larger): going round again")
                 self.outcome.patch_found = True
                 if self.outcome.detection_t_s is None:
                     self.outcome.detection_t_s = self.t_s
@@ -454,19 +460,13 @@ class Planner:
     def known_patch_moved(self) -> bool:
         """True if the last second's readings reach MOVED_FRACTION x soglia although the vehicle
         is MOVED_DISTANCE_M outside every patch gone round: a patch has drifted (or was
-        underestimated), and is to be gone round again (at most MAX_REVISITS times)."""
-        if self.revisits >= MAX_REVISITS:
+        underestimated), and may be gone round again (at most MAX_REVISITS times)."""
+        if self.revisits >= MAX_REVISITS or self.patches.is_empty:
             return False
         recent = [r[1] for r in self.recent if r[0] >= self.t_s - 1.0]
         if not recent or sum(recent) / len(recent) < 100.0 * self.params.soglia * MOVED_FRACTION:
             return False
-        if Point(self.pos_local).distance(self.patches) < MOVED_DISTANCE_M:
-            return False
-        self.revisits += 1
-        self.event(
-            "readings rise outside a patch already gone round: it has moved; going round again"
-        )
-        return True
+        return Point(self.pos_local).distance(self.patches) >= MOVED_DISTANCE_M
 
     # --- going home -----------------------------------------------------------------------
     def go_home(self) -> None:

@@ -27,7 +27,6 @@ class Recorder:
         self.force = force
         self.tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
         self.bag = rosbag.Bag(str(self.tmp), "w")
-        self.counts: dict[str, int] = {}
 
     def write(self, topic: str, message: Any) -> None:
         """Record ``message`` on ``topic`` (absolute name) at the current ROS time."""
@@ -35,12 +34,11 @@ class Recorder:
 
         name = topic if topic.startswith("/") else f"/{topic}"
         self.bag.write(name, message, rospy.Time.now())
-        self.counts[name] = self.counts.get(name, 0) + 1
 
     def close(self) -> None:
         """Finish the bag and move it to its final name."""
-        self.bag.close()
         try:
+            self.bag.close()
             move_into_place(self.tmp, self.path, self.force)
         finally:
             self.tmp.unlink(missing_ok=True)

@@ -13,6 +13,7 @@ host name that does not resolve is never reached by its subscribers).
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import sys
 import xmlrpc.client
@@ -95,25 +96,26 @@ def _linked_modules(source: Path) -> Path:
 
 def ensure_ros() -> None:
     """Make rospy, genpy and rosbag importable, and set loopback defaults for ROS_IP and
-    ROS_MASTER_URI; raise :class:`RosUnavailable` if ROS 1 is not installed."""
-    try:
-        import rospy  # noqa: F401
-
-        return
-    except ImportError:
-        pass
-    source = dist_packages()
-    if source is None:
-        raise RosUnavailable(
-            "ROS 1 is not installed: zenomission uses Debian's packages "
-            f"(apt-get install --no-install-recommends {DEBIAN_PACKAGES})"
-        )
-    folder = str(_linked_modules(source))
-    if folder not in sys.path:
-        sys.path.insert(0, folder)
+    ROS_MASTER_URI; raise :class:`RosUnavailable` if ROS 1 is not installed or does not load."""
     os.environ.setdefault("ROS_IP", "127.0.0.1")
     os.environ.setdefault("ROS_MASTER_URI", DEFAULT_MASTER_URI)
     os.environ.setdefault("ROS_HOME", str(cache_dir() / "ros-home"))
+    if importlib.util.find_spec("rospy") is None:
+        source = dist_packages()
+        if source is None:
+            raise RosUnavailable(
+                "ROS 1 is not installed: zenomission uses Debian's packages "
+                f"(apt-get install --no-install-recommends {DEBIAN_PACKAGES})"
+            )
+        folder = str(_linked_modules(source))
+        if folder not in sys.path:
+            sys.path.insert(0, folder)
+    try:
+        import genpy  # noqa: F401
+        import rosbag  # noqa: F401
+        import rospy  # noqa: F401
+    except ImportError as exc:
+        raise RosUnavailable(f"Debian's ROS 1 does not load here: {exc}") from None
 
 
 def ros_available() -> str | None:
@@ -126,8 +128,8 @@ def ros_available() -> str | None:
 
 
 def check_master(uri: str, timeout_s: float = 2.0) -> None:
-    """Raise :class:`RosUnavailable` unless a ROS master answers at ``uri`` within ``timeout_s``
-    (rospy.init_node would wait for one forever)."""
+    """Raise :class:`RosUnavailable` unless a ROS master answers at ``uri`` within
+    ``timeout_s`` seconds (rospy.init_node would wait for one forever)."""
     import socket
 
     old = socket.getdefaulttimeout()
@@ -137,10 +139,31 @@ def check_master(uri: str, timeout_s: float = 2.0) -> None:
         code = answer[0]
         if code != 1:
             raise RosUnavailable(f"the ROS master at {uri} refused the probe (code {code})")
-    except (OSError, xmlrpc.client.Error) as exc:
+    except (OSError, ValueError, xmlrpc.client.Error) as exc:  # ValueError: a malformed URI
         raise RosUnavailable(
             f"no ROS master answers at {uri} ({exc.__class__.__name__}: {exc}); start one "
             "with `roscore -p PORT` or set --master / ROS_MASTER_URI"
         ) from None
     finally:
         socket.setdefaulttimeout(old)
+
+
+def start_node(name: str, master_uri: str | None = None) -> str:
+    """Load ROS and marta_msgs, check the master (``master_uri``, default $ROS_MASTER_URI)
+    and initialise this process's rospy node ``name`` (once per process, Ctrl-C left to
+    the caller); returns the master's URI. Raises :class:`RosUnavailable`."""
+    from zenomission.ros.messages import marta_msgs
+
+    ensure_ros()
+    if master_uri:
+        os.environ["ROS_MASTER_URI"] = master_uri
+    uri = os.environ["ROS_MASTER_URI"]
+    check_master(uri)
+    marta_msgs()
+    import rospy
+
+    try:
+        rospy.init_node(name, disable_signals=True)
+    except rospy.ROSException as exc:
+        raise RosUnavailable(f"rospy could not start node {name} on {uri}: {exc}") from None
+    return uri

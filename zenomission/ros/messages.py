@@ -8,9 +8,11 @@ compare :func:`md5sums` with ``rosmsg md5 marta_msgs/NavStatus`` on the robot.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import importlib
 import os
+import shutil
 import sys
 from pathlib import Path
 from types import ModuleType
@@ -35,12 +37,10 @@ def _generated_root() -> Path:
 
 def generate(root: Path) -> None:
     """Generate the marta_msgs Python package under ``root`` (``root/marta_msgs/msg``)."""
+    import genmsg
     import genpy.generate_initpy
     import genpy.generator
 
-    tmp = root.with_name(f"{root.name}.tmp{os.getpid()}")
-    out = tmp / PACKAGE / "msg"
-    out.mkdir(parents=True, exist_ok=True)
     search = {
         PACKAGE: [str(MSG_DIR)],
         "std_msgs": [str(SHARE / "std_msgs" / "msg")],
@@ -51,20 +51,24 @@ def generate(root: Path) -> None:
             raise RosUnavailable(
                 f"{folder} is missing: install Debian's ros-{pkg.replace('_', '-')}"
             )
-    code = genpy.generator.MsgGenerator().generate_messages(
-        PACKAGE, [str(p) for p in msg_files()], str(out), search
-    )
-    if code:
-        raise RosUnavailable(f"genpy could not generate {PACKAGE} (status {code})")
-    genpy.generate_initpy.write_modules(str(out))
-    (tmp / PACKAGE / "__init__.py").write_text("")
+    tmp = root.with_name(f"{root.name}.{os.getpid()}.tmp")
+    out = tmp / PACKAGE / "msg"
     try:
-        tmp.rename(root)  # atomic; a parallel process may have won the race
-    except OSError:
+        out.mkdir(parents=True, exist_ok=True)
+        code = genpy.generator.MsgGenerator().generate_messages(
+            PACKAGE, [str(p) for p in msg_files()], str(out), search
+        )
+        if code:
+            raise RosUnavailable(f"genpy could not generate {PACKAGE} (status {code})")
+        genpy.generate_initpy.write_modules(str(out))
+        (tmp / PACKAGE / "__init__.py").write_text("")
+        with contextlib.suppress(OSError):  # a parallel process may have won the race
+            tmp.rename(root)  # atomic: nobody imports a half-made package
         if not root.exists():
-            raise
-        import shutil
-
+            raise RosUnavailable(f"could not write the generated {PACKAGE} to {root}")
+    except (genmsg.MsgGenerationException, genmsg.InvalidMsgSpec, OSError) as exc:
+        raise RosUnavailable(f"genpy could not generate {PACKAGE} into {root}: {exc}") from None
+    finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
 

@@ -26,13 +26,14 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from zenomission.errors import ZenoError
 from zenomission.link.session import Session
 from zenomission.mission import Waypoint
 from zenomission.params import Params
 from zenomission.planning.planner import Tracker
 from zenomission.ros import topics
 from zenomission.ros.bag import Recorder
-from zenomission.ros.env import check_master, ensure_ros
+from zenomission.ros.env import start_node
 from zenomission.ros.messages import marta_msgs
 from zenomission.sim.run import RunResult
 from zenomission.sim.scenario import Scenario
@@ -52,13 +53,12 @@ class RosLink:
         publish: Callable[[str, Any], None],
         make_list: Callable[[Sequence[Waypoint]], Any],
         empty: Callable[[], Any],
-        log: Callable[[str], None],
     ) -> None:
         self.publish = publish
         self.make_list = make_list
         self.empty = empty
-        self.log = log
         self.status = "UNKNOWN"
+        #: The waypoints last uploaded and not deleted (for /posWay).
         self.loaded: tuple[Waypoint, ...] = ()
 
     def state(self) -> str:
@@ -80,6 +80,7 @@ class RosLink:
 
     def delete(self) -> None:
         """Publish on zeno/mm/delete_mission."""
+        self.loaded = ()
         self.publish(topics.DELETE, self.empty())
 
 
@@ -95,187 +96,217 @@ def run_node(
     stop: Callable[[], bool] = lambda: False,
     force: bool = False,
 ) -> RunResult:
-    """Run the planner node until the mission is done (or ``max_time_s`` of vehicle time).
+    """Run the planner node until the mission is done or ``max_time_s`` seconds of vehicle
+    time have passed; returns the run (records as simulate's).
 
     Raises :class:`~zenomission.ros.env.RosUnavailable` if ROS is missing or no master
-    answers, and :class:`~zenomission.errors.ZenoError` if no vehicle is heard within
-    ``connect_timeout_s`` (s).
+    answers at ``master_uri`` (default $ROS_MASTER_URI), and
+    :class:`~zenomission.errors.ZenoError` if no vehicle is heard within
+    ``connect_timeout_s`` seconds. The bag, if asked for, is complete when this returns,
+    also after Ctrl-C; a run that never started leaves none.
     """
-    ensure_ros()
-    import os
+    if abs(params.area.cell_m[0] - params.area.cell_m[1]) > 1e-9:
+        raise ZenoError(
+            f"dimensioni_celle {list(params.area.cell_m)}: nav_msgs/OccupancyGrid needs square cells"
+        )
+    uri = start_node("zenomission_planner", master_uri)
+    node = _PlannerNode(params, tracker, scenario, say)
+    try:
+        node.wait_for_vehicle(connect_timeout_s)
+        if bag_path:
+            node.recorder = Recorder(bag_path, force)
+        say(f"ros: node zenomission_planner on {uri}: vehicle heard")
+        node.run(max_time_s, stop)
+    except KeyboardInterrupt:
+        node.session.log(node.planner.t_s, "interrupted by the operator: pausing the vehicle")
+        say("ros: interrupted: pausing the vehicle")
+        node.link.pause()
+        node.session.result.interrupted = True
+    finally:
+        node.close()
+    return node.session.finish(max_time_s)
 
-    if master_uri:
-        os.environ["ROS_MASTER_URI"] = master_uri
-    uri = os.environ["ROS_MASTER_URI"]
-    check_master(uri)
-    mm = marta_msgs()
-    import rospy
-    from nav_msgs.msg import OccupancyGrid
-    from std_msgs.msg import Empty, Float32, Float32MultiArray, String
 
-    rospy.init_node("zenomission_planner", disable_signals=True)
-    inbox: queue.Queue[tuple[str, Any, float]] = queue.Queue()
-    recorder = Recorder(bag_path, force) if bag_path else None
+class _PlannerNode:
+    """The subscriptions, publishers and loop of ``run_node`` (rospy initialised)."""
 
-    me = rospy.get_name()
+    def __init__(
+        self,
+        params: Params,
+        tracker: Tracker,
+        scenario: Scenario | None,
+        say: Callable[[str], None],
+    ) -> None:
+        import rospy
+        from nav_msgs.msg import OccupancyGrid
+        from std_msgs.msg import Empty, Float32, Float32MultiArray, String
 
-    def listen(topic: str, kind: Any) -> None:
+        self.rospy = rospy
+        self.grid_kind, self.float_kind, self.array_kind = OccupancyGrid, Float32, Float32MultiArray
+        self.say = say
+        self.area = params.area
+        self.recorder: Recorder | None = None
+        self.inbox: queue.Queue[tuple[str, Any, float]] = queue.Queue()
+        self.me = rospy.get_name()
+        mm = marta_msgs()
+        self._listen(topics.NAV_STATUS, mm.NavStatus)
+        self._listen(topics.MISSION_STATUS, String)
+        if scenario is None:
+            self._listen(topics.READING, Float32)
+        for topic in topics.MAPS.values():
+            self._listen(topic, OccupancyGrid)
+        kinds = {
+            topics.UPLOAD: mm.WaypointList,
+            topics.START: Empty,
+            topics.PAUSE: Empty,
+            topics.DELETE: Empty,
+            topics.POS_WAY: Float32MultiArray,
+            **{t: OccupancyGrid for t in topics.MAPS.values()},
+        }
+        if scenario is not None:
+            kinds[topics.READING] = Float32
+        latched = (topics.UPLOAD, topics.POS_WAY)
+        self.pubs = {
+            t: rospy.Publisher(t, k, queue_size=50, latch=t in latched) for t, k in kinds.items()
+        }
+        self.session = Session(
+            params,
+            tracker,
+            lambda log: RosLink(self.publish, lambda w: topics.waypoint_list(mm, w), Empty),
+            scenario,
+            name="ros",
+        )
+        link = self.session.link
+        assert isinstance(link, RosLink)
+        self.link = link
+        self.planner = self.session.planner
+        self.t0_s: float | None = None
+        self.t_s = 0.0
+        self.last_nav = time.monotonic()
+        self.external_maps = False
+        self.grids: dict[str, Any] = {}
+
+    def _listen(self, topic: str, kind: Any) -> None:
         def queue_it(message: Any) -> None:
             # The node publishes the maps it builds: its own messages are not news.
-            if message._connection_header.get("callerid") != me:
-                inbox.put((topic, message, time.monotonic()))
+            if message._connection_header.get("callerid") != self.me:
+                self.inbox.put((topic, message, time.monotonic()))
 
-        rospy.Subscriber(topic, kind, queue_it, queue_size=200)
+        self.rospy.Subscriber(topic, kind, queue_it, queue_size=200)
 
-    listen(topics.NAV_STATUS, mm.NavStatus)
-    listen(topics.MISSION_STATUS, String)
-    if scenario is None:
-        listen(topics.READING, Float32)
-    for topic in topics.MAPS.values():
-        listen(topic, OccupancyGrid)
-    kinds = {
-        topics.UPLOAD: mm.WaypointList,
-        topics.START: Empty,
-        topics.PAUSE: Empty,
-        topics.DELETE: Empty,
-        topics.POS_WAY: Float32MultiArray,
-        topics.READING: Float32,
-        **{t: OccupancyGrid for t in topics.MAPS.values()},
-    }
-    pubs = {
-        t: rospy.Publisher(t, k, queue_size=50, latch=t in (topics.UPLOAD, topics.POS_WAY))
-        for t, k in kinds.items()
-        if t != topics.READING or scenario is not None
-    }
+    def publish(self, topic: str, message: Any) -> None:
+        """Publish, and record in the bag."""
+        self.pubs[topic].publish(message)
+        if self.recorder:
+            self.recorder.write(topic, message)
 
-    def publish(topic: str, message: Any) -> None:
-        pubs[topic].publish(message)
-        if recorder:
-            recorder.write(topic, message)
+    def wait_for_vehicle(self, timeout_s: float) -> None:
+        """Wait (at most ``timeout_s`` s) until a navigation status has arrived and the
+        mission manager subscribes to uploads (a message published before that is lost)."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            with self.inbox.mutex:  # rospy's threads put into it meanwhile
+                heard = any(item[0] == topics.NAV_STATUS for item in self.inbox.queue)
+            if heard and self.pubs[topics.UPLOAD].get_num_connections() > 0:
+                return
+            time.sleep(0.05)
+        raise ZenoError(
+            f"no vehicle within {timeout_s:g} s: nothing on {topics.NAV_STATUS}, or nobody "
+            f"subscribes to {topics.UPLOAD} (is the vehicle's mission manager running?)"
+        )
 
-    session = Session(
-        params,
-        tracker,
-        lambda log: RosLink(publish, lambda w: topics.waypoint_list(mm, w), Empty, log),
-        scenario,
-        name="ros",
-    )
-    link = session.link
-    assert isinstance(link, RosLink)
-    planner = session.planner
-    area = params.area
-    say(f"ros: node zenomission_planner on {uri}; waiting for {topics.NAV_STATUS}")
-    _wait_for_vehicle(inbox, pubs[topics.UPLOAD], connect_timeout_s)
-    t0: list[float] = []
-    last_nav = time.monotonic()
-    next_publish = 0.0
-    external_maps = False
-    grids: dict[str, Any] = {}
-    t_vehicle = 0.0
+    def run(self, max_time_s: float, stop: Callable[[], bool]) -> None:
+        """Handle what arrives, in order, until done, ``max_time_s`` (s of vehicle time) or ``stop()``."""
+        next_publish = 0.0
+        while self.planner.phase != "done" and self.t_s < max_time_s and not stop():
+            try:
+                item = self.inbox.get(timeout=0.05)
+            except queue.Empty:
+                pass
+            else:
+                self.handle(*item)
+                while not self.inbox.empty():
+                    self.handle(*self.inbox.get_nowait())
+            self.session.watch_link(
+                time.monotonic() - self.last_nav,
+                LINK_LOSS_S,
+                "navigation",
+                lambda text: self.say(f"ros: {text}"),
+            )
+            now = time.monotonic()
+            if now >= next_publish and self.session.nav is not None:
+                next_publish = now + PUBLISH_PERIOD_S
+                self.publish_display()
 
-    def handle(topic: str, message: Any) -> None:
-        nonlocal last_nav, external_maps, t_vehicle
-        if recorder:
-            recorder.write(topic, message)
+    def handle(self, topic: str, message: Any, heard: float) -> None:
+        """One message (``heard`` at this monotonic time, s)."""
+        if self.recorder:
+            self.recorder.write(topic, message)
         if topic == topics.MISSION_STATUS:
-            link.status = str(message.data).strip().upper()
+            self.link.status = str(message.data).strip().upper()
         elif topic == topics.NAV_STATUS:
+            self.last_nav = heard
             stamp = message.header.stamp.to_sec()
-            if not t0:
-                t0.append(stamp)
-            t_vehicle = stamp - t0[0]
-            speed = math.hypot(message.ned_speed.x, message.ned_speed.y)
+            self.t0_s = stamp if self.t0_s is None else self.t0_s
+            self.t_s = stamp - self.t0_s
             nav = NavStatus(
-                t_vehicle,
+                self.t_s,
                 message.position.latitude,
                 message.position.longitude,
                 message.position.depth,
                 message.orientation.yaw,
-                speed,
-                link.status,
-                0,
+                math.hypot(message.ned_speed.x, message.ned_speed.y),
+                self.link.status,
+                0,  # NavStatus does not say which waypoint is current
             )
-            reading = session.on_nav(nav)
+            reading = self.session.on_nav(nav)
             if reading is not None:  # the virtual sensor's, published as the sensing team did
-                publish(topics.READING, Float32(reading))
+                self.publish(topics.READING, self.float_kind(reading))
         elif topic == topics.READING:
-            session.on_reading(t_vehicle, float(message.data))
+            self.session.on_reading(self.t_s, float(message.data))
         elif topic in topics.MAPS.values():
-            which = next(k for k, v in topics.MAPS.items() if v == topic)
-            data = topics.grid_array(message, area.grid_shape)
-            if data is None:
-                session.log(
-                    planner.t_s,
-                    f"{topic}: grid of {message.info.height} x "
-                    f"{message.info.width} cells, not the work area's {area.grid_shape}: ignored",
-                )
-                return
-            grids[which] = data
-            if which == "virtual":
-                if not external_maps:
-                    external_maps = True
-                    session.log(planner.t_s, "maps: using the mapping team's")
-                planner.maps.load_grids(data, grids.get("reliable"), grids.get("flag"))
+            self._map(topic, message)
 
-    try:
-        while planner.phase != "done" and t_vehicle < max_time_s and not stop():
-            try:
-                topic, message, heard = inbox.get(timeout=0.05)
-            except queue.Empty:
-                pass
-            else:
-                if topic == topics.NAV_STATUS:
-                    last_nav = heard
-                handle(topic, message)
-                while not inbox.empty():
-                    topic, message, heard = inbox.get_nowait()
-                    if topic == topics.NAV_STATUS:
-                        last_nav = heard
-                    handle(topic, message)
-            session.watch_link(
-                time.monotonic() - last_nav, LINK_LOSS_S, "navigation", lambda s: say(f"ros: {s}")
+    def _map(self, topic: str, message: Any) -> None:
+        which = next(k for k, v in topics.MAPS.items() if v == topic)
+        data = topics.grid_array(message, self.area.grid_shape)
+        if data is None:
+            self.session.log(
+                self.planner.t_s,
+                f"{topic}: grid of {message.info.height} x {message.info.width} cells, "
+                f"not the work area's {self.area.grid_shape}: ignored",
             )
-            now = time.monotonic()
-            if now >= next_publish and session.nav is not None:
-                next_publish = now + PUBLISH_PERIOD_S
-                here = (session.nav.lat_deg, session.nav.lon_deg)
-                publish(
-                    topics.POS_WAY, Float32MultiArray(data=topics.pos_way(area, here, link.loaded))
-                )
-                if not external_maps:
-                    stamp = rospy.Time.now()
-                    for which, topic in topics.MAPS.items():
-                        grid = topics.occupancy_grid(
-                            OccupancyGrid, area, planner.maps.occupancy_grid(which), stamp
-                        )
-                        publish(topic, grid)
-    except KeyboardInterrupt:
-        session.log(planner.t_s, "interrupted by the operator: pausing the vehicle")
-        say("ros: interrupted: pausing the vehicle")
-        link.pause()
-        session.result.interrupted = True
-    finally:
-        if recorder:
-            recorder.close()
-        rospy.signal_shutdown("zenomission ros: mission over")
-    return session.finish(max_time_s)
-
-
-def _wait_for_vehicle(
-    inbox: queue.Queue[tuple[str, Any, float]], upload: Any, timeout_s: float
-) -> None:
-    """Wait until a navigation status has arrived and the mission manager subscribes to
-    uploads (a message published before that would be lost)."""
-    from zenomission.errors import ZenoError
-
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if upload.get_num_connections() > 0 and any(
-            item[0] == topics.NAV_STATUS for item in list(inbox.queue)
-        ):
             return
-        time.sleep(0.05)
-    raise ZenoError(
-        f"no vehicle within {timeout_s:g} s: nothing on {topics.NAV_STATUS}, or nobody "
-        f"subscribes to {topics.UPLOAD} (is the vehicle's mission manager running?)"
-    )
+        self.grids[which] = data
+        if which == "virtual":
+            if not self.external_maps:
+                self.external_maps = True
+                self.session.log(self.planner.t_s, "maps: using the mapping team's")
+            self.planner.maps.load_grids(data, self.grids.get("reliable"), self.grids.get("flag"))
+
+    def publish_display(self) -> None:
+        """/posWay, and the maps while the node builds them itself."""
+        nav = self.session.nav
+        assert nav is not None
+        here = (nav.lat_deg, nav.lon_deg)
+        self.publish(
+            topics.POS_WAY,
+            self.array_kind(data=topics.pos_way(self.area, here, self.link.loaded)),
+        )
+        if self.external_maps:
+            return
+        stamp = self.rospy.Time.now()
+        for which, topic in topics.MAPS.items():
+            data = self.planner.maps.occupancy_grid(which)
+            self.publish(topic, topics.occupancy_grid(self.grid_kind, self.area, data, stamp))
+
+    def close(self) -> None:
+        """Finish the bag (if any) and shut the node down; the run's log is kept whatever
+        happens to the bag."""
+        try:
+            if self.recorder:
+                self.recorder.close()
+        except (ZenoError, OSError) as exc:
+            self.say(f"ros: the bag was not kept: {exc}")
+        finally:
+            self.rospy.signal_shutdown("zenomission ros: over")

@@ -47,7 +47,8 @@ def waypoint_list(msgs: ModuleType, waypoints: Sequence[Waypoint]) -> Any:
 
 
 def waypoints_of(message: Any) -> list[Waypoint]:
-    """The waypoints of a marta_msgs/WaypointList (names W0, W1, ...)."""
+    """The waypoints of a marta_msgs/WaypointList (lat, lon deg; depth m; speed m/s;
+    altitude m; names W0, W1, ...)."""
     return [
         Waypoint(
             float(m.position.latitude),

@@ -14,7 +14,6 @@ the first command, as ``sitl`` does; header stamps are the node's start time plu
 from __future__ import annotations
 
 import math
-import os
 import queue
 import time
 from collections.abc import Callable
@@ -22,7 +21,7 @@ from typing import Any
 
 from zenomission.params import Params
 from zenomission.ros import topics
-from zenomission.ros.env import check_master, ensure_ros
+from zenomission.ros.env import start_node
 from zenomission.ros.messages import marta_msgs
 from zenomission.sim.clock import StubClock
 from zenomission.sim.scenario import Scenario
@@ -37,16 +36,14 @@ def serve(
     log: Callable[[str], None] = print,
     until: Callable[[], bool] = lambda: False,
 ) -> None:
-    """Serve the stub until ``until()`` is true or Ctrl-C (KeyboardInterrupt propagates)."""
-    ensure_ros()
-    if master_uri:
-        os.environ["ROS_MASTER_URI"] = master_uri
-    check_master(os.environ["ROS_MASTER_URI"])
+    """Serve the stub, its clock at ``speedup`` simulated seconds per wall second, on the
+    master at ``master_uri`` (default $ROS_MASTER_URI), until ``until()`` is true or Ctrl-C
+    (KeyboardInterrupt propagates). Raises :class:`~zenomission.ros.env.RosUnavailable`."""
+    uri = start_node("zeno_stub", master_uri)
     mm = marta_msgs()
     import rospy
     from std_msgs.msg import Empty, Float32, String
 
-    rospy.init_node("zeno_stub", disable_signals=True)
     world = StubClock(params, scenario)
     vehicle = world.vehicle
     inbox: queue.Queue[tuple[str, Any]] = queue.Queue()
@@ -93,9 +90,7 @@ def serve(
     wall0: float | None = None
     last_status = 0.0
     publish_status()
-    log(
-        f"sitl --ros: {topics.NAV_STATUS} and {topics.MISSION_STATUS} on {os.environ['ROS_MASTER_URI']}"
-    )
+    log(f"sitl --ros: {topics.NAV_STATUS} and {topics.MISSION_STATUS} on {uri}")
     while not until() and not rospy.is_shutdown():
         try:
             topic, message = inbox.get(timeout=0.002)

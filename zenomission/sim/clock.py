@@ -29,10 +29,10 @@ class StubClock:
         self.home_ll_deg = scenario.start_ll_deg or params.recovery_ll_deg
         n0, e0 = self.fast.ll2ned(*self.home_ll_deg)
         self.vehicle = Vehicle(self.fast.ll2ned, n0, e0)
-        self.sensor = Sensor(
+        self.sensor = Sensor.for_scenario(
             Field.from_scenario(scenario, self.fast),
-            scenario.std_perc if scenario.std_perc is not None else params.std_perc,
-            scenario.frequency_hz or params.frequency_hz,
+            scenario,
+            params,
             np.random.default_rng(scenario.seed),
         )
         self.t_s = 0.0

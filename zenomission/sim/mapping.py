@@ -138,11 +138,13 @@ class Maps:
             weight = np.where(measured, -RELIABILITY_WEIGHT * np.log1p(-rel), 0.0)
         self.weight = weight
         self.wsum = np.where(measured, virtual, 0.0) * weight
-        self.visited = np.zeros_like(self.visited)
-        if reliable is not None:
-            self.visited |= measured & (reliable >= 100)
+        # Visited: flag 100; without a flag map, reliability 100 (the vehicle's own cells).
         if flag is not None:
-            self.visited |= flag >= 100
+            self.visited = flag >= 100
+        elif reliable is not None:
+            self.visited = measured & (reliable >= 100)
+        else:
+            self.visited = np.zeros_like(self.visited)
         self.flag = np.where(self.inside, np.where(self.visited, 100, 0), -1).astype(np.int8)
 
     def _virtual(self, w: FloatArray, s: FloatArray) -> FloatArray:

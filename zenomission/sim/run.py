@@ -108,12 +108,7 @@ def simulate(
         yaw0 = math.atan2(e1 - e0, n1 - n0)
     vehicle = Vehicle(fast.ll2ned, n0, e0, yaw_rad=yaw0, model=VehicleModel())
     world = Field.from_scenario(scenario, fast)
-    sensor = Sensor(
-        world,
-        scenario.std_perc if scenario.std_perc is not None else params.std_perc,
-        scenario.frequency_hz if scenario.frequency_hz is not None else params.frequency_hz,
-        rng,
-    )
+    sensor = Sensor.for_scenario(world, scenario, params, rng)
     result = RunResult(
         params=params, scenario=scenario, tracker=tracker.name, seed=run_seed, field_=world
     )

@@ -13,7 +13,9 @@ from dataclasses import field as dataclass_field
 
 import numpy as np
 
+from zenomission.params import Params
 from zenomission.sim.field import Field
+from zenomission.sim.scenario import Scenario
 
 FULL_SCALE_V = 5.0
 GAIN_V_PER_PCT = FULL_SCALE_V / 100.0
@@ -37,6 +39,19 @@ class Sensor:
     frequency_hz: float
     rng: np.random.Generator
     _noise: list[float] = dataclass_field(default_factory=list, repr=False)
+
+    @classmethod
+    def for_scenario(
+        cls, world: Field, scenario: Scenario, params: Params, rng: np.random.Generator
+    ) -> Sensor:
+        """The sensor of a run: the scenario's noise and frequency where it sets them, the
+        parameter file's otherwise."""
+        return cls(
+            world,
+            scenario.std_perc if scenario.std_perc is not None else params.std_perc,
+            scenario.frequency_hz if scenario.frequency_hz is not None else params.frequency_hz,
+            rng,
+        )
 
     def read_volts(self, n_m: float, e_m: float, t_s: float) -> float:
         """Sensor output (V) at NED (m), time (s)."""
