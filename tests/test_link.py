@@ -8,7 +8,6 @@ import json
 import os
 import shutil
 import subprocess
-import sys
 import time
 from contextlib import AbstractContextManager
 from pathlib import Path
@@ -42,6 +41,23 @@ def sitl(
     )
 
 
+def fly_backup(port: int, log: Path, timeout_s: float) -> subprocess.CompletedProcess[str]:
+    """``zenomission fly`` with the backup tracker against the sitl on ``port``."""
+    return run_cli(
+        "fly",
+        LAKE,
+        "--connect",
+        f"udpout:127.0.0.1:{port}",
+        "--tracker",
+        "backup",
+        "--log",
+        str(log),
+        "--connect-timeout",
+        "20",
+        timeout_s=timeout_s,
+    )
+
+
 def _path(log: Path) -> tuple[np.ndarray, list[str]]:
     """The (lat, lon) of every record, and the phases the log goes through."""
     recs = [json.loads(line) for line in log.read_text().splitlines()]
@@ -52,28 +68,7 @@ def test_fly_against_sitl_completes_the_same_mission_as_simulate(tmp_path: Path)
     port = free_port()
     fly_log = tmp_path / "fly.jsonl"
     with sitl(port, speedup="10"):
-        proc = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "zenomission",
-                "fly",
-                LAKE,
-                "--connect",
-                f"udpout:127.0.0.1:{port}",
-                "--tracker",
-                "backup",
-                "--log",
-                str(fly_log),
-                "--connect-timeout",
-                "20",
-            ],
-            cwd=ROOT,
-            capture_output=True,
-            text=True,
-            timeout=240,
-            check=False,
-        )
+        proc = fly_backup(port, fly_log, timeout_s=240)
     assert proc.returncode == 0, proc.stderr
     sim_log = tmp_path / "sim.jsonl"
     assert (
@@ -140,28 +135,7 @@ def test_fly_with_20_percent_loss_still_completes(tmp_path: Path) -> None:
     port = free_port()
     log = tmp_path / "fly.jsonl"
     with sitl(port, "--drop-mission", "0.2", speedup="10"):
-        proc = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "zenomission",
-                "fly",
-                LAKE,
-                "--connect",
-                f"udpout:127.0.0.1:{port}",
-                "--tracker",
-                "backup",
-                "--log",
-                str(log),
-                "--connect-timeout",
-                "20",
-            ],
-            cwd=ROOT,
-            capture_output=True,
-            text=True,
-            timeout=300,
-            check=False,
-        )
+        proc = fly_backup(port, log, timeout_s=300)
     assert proc.returncode == 0, proc.stderr
     _, phases = _path(log)
     assert "fly: phase done" in proc.stdout and "circumnavigate" in phases
