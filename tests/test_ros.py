@@ -136,15 +136,7 @@ def test_ros_node_flies_the_stub_as_simulate_does_and_records_a_bag(
     assert echoed.count("latitude:") >= 8
 
     # The bag reopens with Debian's rosbag and holds every topic, with the right counts.
-    info = subprocess.run(
-        ["rosbag", "info", "--yaml", str(bag)],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=60,
-        check=True,
-    )
-    counts = {t["topic"]: t["messages"] for t in yaml.safe_load(info.stdout)["topics"]}
+    counts = bag_counts(bag, env)
     uploads = sum(
         1 for r in ros_recs for e in r.get("event", "").split("; ") if e.startswith("upload ")
     )
@@ -216,6 +208,19 @@ def test_no_master_is_a_clear_error_not_a_hang(tmp_path: Path) -> None:
     assert not (tmp_path / "x.jsonl").exists()
 
 
+def bag_counts(bag: Path, env: dict[str, str]) -> dict[str, int]:
+    """Messages per topic of a bag, as Debian's ``rosbag info`` reads it."""
+    info = subprocess.run(
+        ["rosbag", "info", "--yaml", str(bag)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=True,
+    )
+    return {t["topic"]: t["messages"] for t in yaml.safe_load(info.stdout)["topics"]}
+
+
 def _marta_path() -> str:
     from zenomission.ros.messages import python_path
 
@@ -249,13 +254,5 @@ def test_with_a_scenario_the_node_is_its_own_sensing_team(
     events = " ".join(r.get("event", "") for r in recs)
     assert "patch detected" in events
     assert max(r["c"] for r in recs) >= 40.0
-    info = subprocess.run(
-        ["rosbag", "info", "--yaml", str(bag)],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=60,
-        check=True,
-    )
-    counts = {t["topic"]: t["messages"] for t in yaml.safe_load(info.stdout)["topics"]}
+    counts = bag_counts(bag, env)
     assert counts["/percentuale_inquinante"] == len(recs)
