@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import DATA, ROOT, run_cli
+from conftest import DATA, ROOT, free_port, run_cli
 
 LAKE = "templates/laghetti_campo.yaml"
 START = "43.70600,10.47500"
@@ -229,3 +229,24 @@ def test_readme_first_command_runs(tmp_path: Path) -> None:
             *[a.replace("explore.waypoints", str(tmp_path / "explore.waypoints")) for a in args[1:]]
         )
         assert proc.returncode == 0, proc.stderr
+
+
+def test_sitl_ros_says_which_mavlink_options_it_ignores() -> None:
+    """With --ros, --listen and --sysid mean nothing: said, not silently dropped (then exit 1:
+    no master answers on this free port, or no ROS here)."""
+    proc = run_cli(
+        "sitl",
+        "--ros",
+        LAKE,
+        "--scenario",
+        "templates/scenarios/round.yaml",
+        "--listen",
+        "udpin:127.0.0.1:14999",
+        "--sysid",
+        "3",
+        "--master",
+        f"http://127.0.0.1:{free_port('tcp')}",
+    )
+    assert proc.returncode == 1
+    assert "warning: --listen, --sysid: MAVLink options, ignored with --ros" in proc.stderr
+    assert "Traceback" not in proc.stderr

@@ -80,6 +80,18 @@ def command(
     if use_ros:
         from zenomission.ros.vehicle import serve
 
+        ctx = click.get_current_context()
+        ignored = [
+            f"--{name.replace('_', '-')}"
+            for name in ("listen", "sysid")
+            if ctx.get_parameter_source(name) is not click.core.ParameterSource.DEFAULT
+        ]
+        if ignored:
+            err_console.print(
+                f"warning: {', '.join(ignored)}: MAVLink options, ignored with --ros",
+                highlight=False,
+            )
+
         try:
             serve(params, scen, speedup, master_uri, log=log)
         except KeyboardInterrupt:
