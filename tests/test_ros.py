@@ -126,6 +126,8 @@ def test_ros_node_flies_the_stub_as_simulate_does_and_records_a_bag(
     assert [p for p in phases_of(ros_recs) if p != "done"] == [
         p for p in phases_of(sim_recs) if p != "done"
     ]
+    # No mapping team here: the node keeps its own maps (its own messages are not theirs).
+    assert not any("mapping team" in r.get("event", "") for r in ros_recs)
     end_ros = (ros_recs[-1]["lat"], ros_recs[-1]["lon"])
     end_sim = (sim_recs[-1]["lat"], sim_recs[-1]["lon"])
     assert distance_m(end_ros, end_sim) < 2.0
@@ -256,3 +258,28 @@ def test_with_a_scenario_the_node_is_its_own_sensing_team(
     assert max(r["c"] for r in recs) >= 40.0
     counts = bag_counts(bag, env)
     assert counts["/percentuale_inquinante"] == len(recs)
+
+
+def test_the_mapping_teams_maps_replace_the_nodes_own(
+    master: tuple[str, dict[str, str]], tmp_path: Path
+) -> None:
+    _, env = master
+    log = tmp_path / "ros.jsonl"
+    mapper = subprocess.Popen(
+        [sys.executable, str(ROOT / "tests" / "ros" / "map_node.py"), LAKE],
+        cwd=ROOT,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    try:
+        with ros_stub(env, speedup="20"):
+            node = run_cli(
+                "ros", LAKE, "--log", str(log), "--max-time", "60", env=env, timeout_s=120
+            )
+    finally:
+        stop(mapper)
+    assert node.returncode == 0, node.stderr
+    events = [r["event"] for r in map(json.loads, log.read_text().splitlines()) if "event" in r]
+    assert any("maps: using the mapping team's" in e for e in events), events
