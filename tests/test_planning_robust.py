@@ -11,10 +11,29 @@ from hypothesis import strategies as st
 from shapely.geometry import LineString, Point
 
 from zenomission.params import Params
-from zenomission.planning.robust import arc_points, fit_circle, fit_rate, sliding_turn_rate
+from zenomission.planning.planner import Planner
+from zenomission.planning.robust import (
+    RobustTracker,
+    arc_points,
+    fit_circle,
+    fit_rate,
+    sliding_turn_rate,
+)
 from zenomission.route import Router
 
 LAW = {"level": 50.0, "omega_max": 0.35, "gamma": 0.2, "delta": 5.0, "eps": 1.0}
+
+
+class Quiet:
+    """A link that accepts everything and is always RUNNING."""
+
+    def state(self) -> str:
+        return "RUNNING"
+
+    def upload(self, w: object) -> None: ...
+    def start(self) -> None: ...
+    def pause(self) -> None: ...
+    def delete(self) -> None: ...
 
 
 def turn(c: float, c_dot: float, direction: int = 1) -> float:
@@ -135,18 +154,8 @@ def test_fit_circle_recovers_an_arc(radius: float, start: float, span: float) ->
 def test_inside_the_patch_the_tracker_heads_down_the_gradient(lake: Params) -> None:
     """Deep inside (c >= soglia) the leg runs down the gradient the last readings show,
     whichever way the vehicle is heading."""
-    from zenomission.planning.planner import Fly, Planner
-    from zenomission.planning.robust import RobustTracker
+    from zenomission.planning.planner import Fly
     from zenomission.sim.vehicle import NavStatus
-
-    class Quiet:
-        def state(self) -> str:
-            return "RUNNING"
-
-        def upload(self, w: object) -> None: ...
-        def start(self) -> None: ...
-        def pause(self) -> None: ...
-        def delete(self) -> None: ...
 
     tracker = RobustTracker()
     planner = Planner(lake, tracker, Quiet(), lambda t, s: None)
@@ -163,3 +172,48 @@ def test_inside_the_patch_the_tracker_heads_down_the_gradient(lake: Params) -> N
     assert isinstance(leg, Fly)
     (a1, b1), (a2, _) = leg.points_local_m
     assert a1 < 30.0 - 1.4 and abs(b1 - 40.0) < 0.1 and a2 < a1
+
+
+def _planner(lake: Params, pos: tuple[float, float]) -> Planner:
+    planner = Planner(lake, RobustTracker(), Quiet(), lambda t, s: None)
+    planner.pos_local = pos
+    planner.t_s = 100.0
+    return planner
+
+
+def test_a_vehicle_inside_the_border_clearance_first_goes_well_inside(lake: Params) -> None:
+    free = lake.area.inner(lake.border_clearance_m)
+    a0, b0 = free.exterior.coords[0]
+    centre = np.asarray(free.centroid.coords[0])
+    out = np.asarray((a0, b0)) + 0.6 * (np.asarray((a0, b0)) - centre) / np.hypot(
+        *(np.asarray((a0, b0)) - centre)
+    )
+    planner = _planner(lake, (float(out[0]), float(out[1])))
+    assert lake.area.distance_to_border_m(*out) < lake.border_clearance_m
+    start, first = planner._route_start(lake.border_clearance_m)
+    assert first == [(float(start[0]), float(start[1]))]
+    # Beyond a 1 m acceptance radius, and deeper than the clearance.
+    assert math.dist(first[0], planner.pos_local) > 1.0
+    assert lake.area.distance_to_border_m(*start) >= lake.border_clearance_m + 1.0
+    inside = _planner(lake, (float(centre[0]), float(centre[1])))
+    start, first = inside._route_start(lake.border_clearance_m)
+    assert first == [] and tuple(start) == inside.pos_local
+
+
+def test_a_patch_has_moved_when_readings_rise_away_from_it(lake: Params) -> None:
+    planner = _planner(lake, (40.0, 40.0))
+    assert not planner.known_patch_moved()  # no patch gone round yet
+    planner.patches = Point(30.0, 40.0).buffer(5.0)  # 5 m from the vehicle
+    for k in range(10):
+        planner.recent.append((99.1 + 0.1 * k, 50.0, 40.0, 40.0))  # 50 % >= 0.8 x 60 %
+    assert planner.known_patch_moved()
+    planner.pos_local = (36.0, 40.0)  # 1 m from the patch: its own halo
+    assert not planner.known_patch_moved()
+    planner.pos_local = (40.0, 40.0)
+    planner.revisits = 3
+    assert not planner.known_patch_moved()
+    planner.revisits = 0
+    planner.recent.clear()
+    for k in range(10):
+        planner.recent.append((99.1 + 0.1 * k, 40.0, 40.0, 40.0))
+    assert not planner.known_patch_moved()
