@@ -55,6 +55,17 @@ def run_cli(
     )
 
 
+def simulated_log(tmp_path: Path, scenario: str, tracker: str) -> Path:
+    """The log of ``zenomission simulate`` on the sample lake (the reference a rehearsal
+    over a link is compared with)."""
+    log = tmp_path / "sim.jsonl"
+    proc = run_cli(
+        "simulate", str(TEMPLATE), "--scenario", scenario, "--tracker", tracker, "--log", str(log)
+    )
+    assert proc.returncode == 0, proc.stderr
+    return log
+
+
 @contextlib.contextmanager
 def background(
     *args: str, env: dict[str, str] | None = None, output: Path | None = None

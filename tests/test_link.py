@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import ROOT, background, free_port, phases_of, run_cli
+from conftest import ROOT, background, free_port, phases_of, run_cli, simulated_log
 from zenomission.export.readers import read_plan
 from zenomission.geo import distance_m
 
@@ -70,13 +70,7 @@ def test_fly_against_sitl_completes_the_same_mission_as_simulate(tmp_path: Path)
     with sitl(port, speedup="10"):
         proc = fly_backup(port, fly_log, timeout_s=240)
     assert proc.returncode == 0, proc.stderr
-    sim_log = tmp_path / "sim.jsonl"
-    assert (
-        run_cli(
-            "simulate", LAKE, "--scenario", ROUND, "--tracker", "backup", "--log", str(sim_log)
-        ).returncode
-        == 0
-    )
+    sim_log = simulated_log(tmp_path, ROUND, "backup")
     fly_path, fly_phases = _path(fly_log)
     sim_path, sim_phases = _path(sim_log)
     # The last record may or may not come after the final "done": compare what comes before.

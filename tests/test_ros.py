@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from conftest import ROOT, background, free_port, phases_of, run_cli, stop
+from conftest import ROOT, background, free_port, phases_of, run_cli, simulated_log, stop
 from zenomission.geo import distance_m
 from zenomission.ros.env import RosUnavailable, check_master, ros_available
 
@@ -114,13 +114,7 @@ def test_ros_node_flies_the_stub_as_simulate_does_and_records_a_bag(
             stop(echo)
     assert node.returncode == 0, node.stderr
     assert "ros: phase done" in node.stdout
-    sim_log = tmp_path / "sim.jsonl"
-    assert (
-        run_cli(
-            "simulate", LAKE, "--scenario", ROUND, "--tracker", "backup", "--log", str(sim_log)
-        ).returncode
-        == 0
-    )
+    sim_log = simulated_log(tmp_path, ROUND, "backup")
     ros_recs = [json.loads(line) for line in log.read_text().splitlines()]
     sim_recs = [json.loads(line) for line in sim_log.read_text().splitlines()]
     assert [p for p in phases_of(ros_recs) if p != "done"] == [
