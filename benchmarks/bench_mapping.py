@@ -16,7 +16,7 @@ import numpy as np
 from zenomission.area import WorkArea
 from zenomission.geo import ned2geodetic
 from zenomission.params import load_params
-from zenomission.sim.mapping import Maps
+from zenomission.perception.maps import Maps
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -24,6 +24,12 @@ settings.load_profile("zenomission")
 ROOT = Path(__file__).resolve().parent.parent
 TEMPLATE = ROOT / "templates" / "laghetti_campo.yaml"
 DATA = Path(__file__).resolve().parent / "data"
+LAKE = "templates/laghetti_campo.yaml"
+ROUND = "templates/scenarios/round.yaml"
+#: A 34 m x 26 m work area and its scenarios, for whole missions over links in seconds.
+SMALL = "tests/data/small/small.yaml"
+SMALL_ROUND = "tests/data/small/round.yaml"
+SMALL_BORDER = "tests/data/small/border.yaml"
 
 
 @pytest.fixture(scope="session")
@@ -86,6 +92,40 @@ def background(
             yield proc
         finally:
             stop(proc)
+
+
+def sitl(
+    port: int,
+    *extra: str,
+    speedup: str = "20",
+    output: Path | None = None,
+    params: str = LAKE,
+    scenario: str = ROUND,
+) -> contextlib.AbstractContextManager[subprocess.Popen[str]]:
+    """``zenomission sitl`` on 127.0.0.1:port, stopped on the way out."""
+    return background(
+        "sitl",
+        params,
+        "--scenario",
+        scenario,
+        "--listen",
+        f"udpin:127.0.0.1:{port}",
+        "--speedup",
+        speedup,
+        *extra,
+        output=output,
+    )
+
+
+def wait_until(predicate: Any, timeout_s: float, what: str) -> None:
+    """Poll ``predicate()`` every 50 ms until it is true; fail saying ``what`` after
+    ``timeout_s`` seconds."""
+    import time
+
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        assert time.monotonic() < deadline, f"{what}: not within {timeout_s:g} s"
+        time.sleep(0.05)
 
 
 def stop(proc: subprocess.Popen[str]) -> None:

@@ -9,36 +9,16 @@ import os
 import shutil
 import subprocess
 import time
-from contextlib import AbstractContextManager
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from conftest import ROOT, background, free_port, phases_of, run_cli, simulated_log
+from conftest import LAKE, ROOT, free_port, phases_of, run_cli, simulated_log, sitl
 from zenomission.export.readers import read_plan
 from zenomission.geo import distance_m
 
-LAKE = "templates/laghetti_campo.yaml"
 ROUND = "templates/scenarios/round.yaml"
-
-
-def sitl(
-    port: int, *extra: str, speedup: str = "20", output: Path | None = None
-) -> AbstractContextManager[subprocess.Popen[str]]:
-    """``zenomission sitl`` on 127.0.0.1:port, stopped on the way out."""
-    return background(
-        "sitl",
-        LAKE,
-        "--scenario",
-        ROUND,
-        "--listen",
-        f"udpin:127.0.0.1:{port}",
-        "--speedup",
-        speedup,
-        *extra,
-        output=output,
-    )
 
 
 def fly_backup(port: int, log: Path, timeout_s: float) -> subprocess.CompletedProcess[str]:
@@ -164,15 +144,26 @@ def test_mavproxy_drives_sitl(tmp_path: Path) -> None:
         os.set_blocking(mav.stdout.fileno(), False)
         seen = ""
 
-        def until(text: str, timeout: float = 30.0) -> None:
+        def until(
+            text: str | tuple[str, ...], timeout: float = 30.0, again: str | None = None
+        ) -> None:
+            """Wait for MAVProxy to say ``text`` (or one of them); ``again`` is a command to
+            repeat every 5 s meanwhile (MAVProxy's prompt sometimes swallows a line typed
+            while it prints, and prints some answers only in some orders of arrival)."""
             nonlocal seen
+            start = len(seen)
+            texts = (text,) if isinstance(text, str) else text
             deadline = time.monotonic() + timeout
-            while text not in seen:
+            repeat = time.monotonic() + 5.0
+            while not any(t in seen[start:] for t in texts):
                 assert time.monotonic() < deadline, (
                     f"MAVProxy never said {text!r}; it said:\n{seen[-2000:]}"
                 )
                 chunk = mav.stdout.read() if mav.stdout else b""
                 seen += (chunk or b"").decode(errors="replace")
+                if again and time.monotonic() > repeat:
+                    say(again)
+                    repeat = time.monotonic() + 5.0
                 time.sleep(0.05)
 
         def say(cmd: str) -> None:
@@ -183,20 +174,19 @@ def test_mavproxy_drives_sitl(tmp_path: Path) -> None:
         try:
             until("Detected vehicle")
             say(f"wp load {made}")
-            until("Got MISSION_ACK: TYPE_MISSION: ACCEPTED")
+            # Accepted: MAVProxy says so, or shows the READY state (ALT_HOLD, see CUSTOM_MODES).
+            until(("Got MISSION_ACK: TYPE_MISSION: ACCEPTED", "Mode ALT_HOLD"))
             say(f"wp save {saved}")
-            until("Saved 11 waypoints")
+            until("Saved 11 waypoints", again=f"wp save {saved}")
+            # Each command shows as its acknowledgement or as the state it leads to
+            # (RUNNING = AUTO, PAUSED = POSHOLD): MAVProxy prints acknowledgements only in
+            # some orders of arrival.
             say("long MISSION_START 0 0")
-            until("MISSION_START: ACCEPTED")
+            until(("MISSION_START: ACCEPTED", "Mode AUTO"), again="long MISSION_START 0 0")
             say("pause")
-            until("DO_PAUSE_CONTINUE: ACCEPTED")
+            until(("DO_PAUSE_CONTINUE: ACCEPTED", "Mode POSHOLD"), again="pause")
             say("resume")
-            seen_before = seen.count("DO_PAUSE_CONTINUE: ACCEPTED")
-            deadline = time.monotonic() + 30
-            while seen.count("DO_PAUSE_CONTINUE: ACCEPTED") <= seen_before:
-                assert time.monotonic() < deadline
-                seen += (mav.stdout.read() or b"").decode(errors="replace")
-                time.sleep(0.05)
+            until(("DO_PAUSE_CONTINUE: ACCEPTED", "Mode AUTO"), again="resume")
             # The mission finishes: the last item becomes current, then COMPLETED (shown as
             # GUIDED, see CUSTOM_MODES).
             until("waypoint 10", timeout=60)

@@ -154,8 +154,8 @@ def test_fit_circle_recovers_an_arc(radius: float, start: float, span: float) ->
 def test_inside_the_patch_the_tracker_heads_down_the_gradient(lake: Params) -> None:
     """Deep inside (c >= soglia) the leg runs down the gradient the last readings show,
     whichever way the vehicle is heading."""
+    from zenomission.nav import NavStatus
     from zenomission.planning.planner import Fly
-    from zenomission.sim.vehicle import NavStatus
 
     tracker = RobustTracker()
     planner = Planner(lake, tracker, Quiet(), lambda t, s: None)

@@ -89,8 +89,12 @@ def test_same_seed_same_bytes_other_seed_other_bytes(tmp_path: Path) -> None:
             "--max-time",
             "300",
         )
-        assert proc.returncode == 0, proc.stderr
+        # Cut short by the time limit: exit 1, the vehicle sent home, the log kept whole.
+        assert proc.returncode == 1, proc.stderr
+        assert "--max-time 300 s reached" in proc.stderr
         logs.append(log.read_bytes())
+        assert "time limit: --max-time 300 s reached: sending the vehicle home" in log.read_text()
+        assert not (tmp_path / f"{name}.jsonl.part").exists()
     assert logs[0] == logs[1]
     assert logs[0] != logs[2]
 
@@ -115,9 +119,10 @@ def test_simulate_cli_writes_log_summary_plot(tmp_path: Path) -> None:
     assert records[1]["t"] == pytest.approx(0.1)
     assert any("event" in r and "upload" in r["event"] for r in records)
     assert "RUNNING" in {r["state"] for r in records}
-    assert records[0]["event"].endswith(
-        "upload 9 waypoints; start"
-    )  # one tick: IDLE -> READY -> RUNNING
+    # IDLE -> READY -> RUNNING, each command answered a round trip (0.2 s) later.
+    first = "; ".join(r.get("event", "") for r in records if r["t"] <= 1.0)
+    assert "upload 9 waypoints" in first and first.index("upload") < first.index("start")
+    assert records[0]["state"] == "IDLE" and records[10]["state"] == "RUNNING"
     doc = json.loads(summ.read_text())
     for key in ("phase_durations_s", "path_length_m", "detection_t_s", "circumnavigation", "score"):
         assert key in doc

@@ -21,3 +21,13 @@ class OutputExistsError(ZenoError):
 
 class PlanningError(ZenoError):
     """No mission can be built from the given inputs; the message says why."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, turned into an interruption (see ``cli.options.sigterm_as_interrupt``) so
+    that a run ends the way Ctrl-C ends it: the vehicle held, the log kept."""
+
+
+def interruption(exc: BaseException) -> str:
+    """ "SIGTERM" for :class:`Terminated`, "SIGINT" for any other KeyboardInterrupt."""
+    return "SIGTERM" if isinstance(exc, Terminated) else "SIGINT"

@@ -13,7 +13,7 @@ from zenomission.mission import Mission
 
 if TYPE_CHECKING:
     from zenomission.params import Params
-    from zenomission.sim.run import RunResult
+    from zenomission.record import RunResult
 
 PHASE_COLOURS = {
     "explore": "#1f77b4",

@@ -16,8 +16,8 @@ ensure_ros()
 import rospy  # noqa: E402
 from nav_msgs.msg import OccupancyGrid  # noqa: E402
 
+from zenomission.perception.maps import Maps  # noqa: E402
 from zenomission.ros import topics  # noqa: E402
-from zenomission.sim.mapping import Maps  # noqa: E402
 
 params = load_params(sys.argv[1]).params
 assert params is not None

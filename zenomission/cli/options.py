@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
+import signal
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import click
 
 from zenomission.area import LatLon
-from zenomission.cli.console import print_problems
+from zenomission.cli.console import err_console, print_problems
+from zenomission.errors import Terminated
 from zenomission.export import FORMATS
 from zenomission.params import Params, load_params
 from zenomission.sim.scenario import Scenario
@@ -148,7 +151,8 @@ max_time_option = click.option(
     type=click.FloatRange(min=1.0),
     default=7200.0,
     show_default=True,
-    help="Simulated (vehicle) seconds before giving up.",
+    help="Mission seconds (the vehicle's clock since the mission started; wall seconds while "
+    "it is silent) before the vehicle is sent home and the run ends with exit 1.",
 )
 
 
@@ -158,24 +162,63 @@ def remote_run_options(f: Callable[..., Any]) -> Callable[..., Any]:
     return log_option(summary_option(max_time_option(connect_timeout_option(force_option(f)))))
 
 
-def write_remote_run(
-    command: str, result: Any, log_file: str, summary_file: str | None, force: bool, extra: str = ""
+@contextlib.contextmanager
+def sigterm_as_interrupt() -> Iterator[None]:
+    """While the block runs, SIGTERM raises :class:`Terminated` (a KeyboardInterrupt)."""
+
+    def handler(signum: int, frame: Any) -> None:
+        raise Terminated()
+
+    try:
+        previous = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread: leave SIGTERM alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def open_log(log_file: str, force: bool) -> Any:
+    """The log writer of an online run (``FILE.part`` until the run ends)."""
+    from zenomission.record import LogWriter
+
+    return LogWriter(log_file, force=force)
+
+
+def end_run(
+    command: str,
+    result: Any,
+    writer: Any,
+    summary_file: str | None,
+    force: bool,
+    extra: str = "",
 ) -> None:
-    """Write a ``fly`` or ``ros`` run's log (and summary) and say how it ended; exit 130 if
-    the operator interrupted it (the vehicle was paused)."""
+    """Close an online run's log (``simulate``, ``fly``, ``ros``), write its summary, say
+    how it ended, and exit: 0 only for a mission flown to its end; 1 if it was cut short
+    (time limit, a vehicle that refused, a pilot who took over); 130 on Ctrl-C, 143 on
+    SIGTERM (the vehicle was held)."""
     import json
 
     from zenomission.fileio import write_atomic
     from zenomission.sim.score import summary
 
-    write_atomic(log_file, "\n".join(result.log_lines()) + "\n", force=force)
+    log_path = writer.close(result)
     if summary_file:
         write_atomic(summary_file, json.dumps(summary(result), indent=2) + "\n", force=force)
-    if result.interrupted:
-        click.echo(f"{command}: interrupted, vehicle paused; wrote {log_file}{extra}")
-        sys.exit(130)
     phase = result.planner.phase if result.planner else "-"
-    click.echo(f"{command}: phase {phase}; wrote {log_file}{extra}")
+    if result.interrupted:
+        click.echo(
+            f"{command}: interrupted in phase {phase}, vehicle held; wrote {log_path}{extra}"
+        )
+        sys.exit(143 if result.interrupted == "SIGTERM" else 130)
+    if result.stopped or result.timed_out or phase != "done":
+        why = result.stopped or "the mission did not end"
+        click.echo(f"{command}: stopped in phase {phase}: {why}; wrote {log_path}{extra}")
+        err_console.print(f"[bold red]error:[/] {command}: {why}", highlight=False)
+        sys.exit(1)
+    click.echo(f"{command}: phase {phase}; wrote {log_path}{extra}")
 
 
 def scenario_option(required: bool, help_text: str) -> Callable[..., Any]:

@@ -8,14 +8,16 @@ import click
 
 from zenomission.cli.console import err_console
 from zenomission.cli.options import (
+    end_run,
     load_or_exit,
     load_scenario_or_exit,
     master_option,
+    open_log,
     params_argument,
     remote_run_options,
     scenario_option,
+    sigterm_as_interrupt,
     tracker_option,
-    write_remote_run,
 )
 from zenomission.cli.simulate import check_outputs
 from zenomission.planning.trackers import TRACKERS
@@ -53,7 +55,8 @@ def command(
     """Run the online planner as a rospy node on Zeno's topics: /nav_status and
     zeno/mm/mission_status in, the readings (percentuale_inquinante) or the mapping team's
     maps in, WaypointLists and start/pause/delete out, /posWay and (when it builds them
-    itself) the three maps out. Logs as simulate does; Ctrl-C pauses the vehicle.
+    itself) the three maps out. Logs as simulate does, as the run goes. --max-time (mission
+    time) sends the vehicle home and exits 1; Ctrl-C pauses the vehicle (exit 130).
 
     \b
     Example (three terminals):
@@ -70,17 +73,22 @@ def command(
     def say(text: str) -> None:
         err_console.print(text, markup=False, highlight=False)
 
-    result = run_node(
-        params,
-        TRACKERS[tracker](),
-        scen,
-        Path(bag_file) if bag_file else None,
-        master_uri,
-        max_time_s,
-        connect_timeout_s,
-        say,
-        force=force,
-    )
-    write_remote_run(
-        "ros", result, log_file, summary_file, force, f" and {bag_file}" if bag_file else ""
-    )
+    writer = open_log(log_file, force)
+    try:
+        with sigterm_as_interrupt():
+            result = run_node(
+                params,
+                TRACKERS[tracker](),
+                scen,
+                Path(bag_file) if bag_file else None,
+                master_uri,
+                max_time_s,
+                connect_timeout_s,
+                say,
+                force=force,
+                writer=writer,
+            )
+    except BaseException:
+        writer.abandon()
+        raise
+    end_run("ros", result, writer, summary_file, force, f" and {bag_file}" if bag_file else "")

@@ -2,25 +2,26 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import click
 
 from zenomission.cli.console import (
-    console,
     duration_text,
     err_console,
     figures_table,
 )
 from zenomission.cli.options import (
+    end_run,
     force_option,
     load_or_exit,
     load_scenario_or_exit,
     log_option,
     max_time_option,
+    open_log,
     params_argument,
     scenario_option,
+    sigterm_as_interrupt,
     summary_option,
     tracker_option,
 )
@@ -98,6 +99,11 @@ def command(
     check_outputs([log_file, summary_file, plot_file], force)
     params = load_or_exit(params_file, allow_order=True)
     scen = load_scenario_or_exit(scenario_file)
+    replay = None
+    if mission_file:
+        from zenomission.export.readers import read_plan
+
+        replay, _ = read_plan(mission_file)
     progress = None
     if err_console.is_terminal:
         from rich.progress import BarColumn, Progress, TextColumn
@@ -115,33 +121,27 @@ def command(
         def progress(t: float) -> None:
             bar.update(task, completed=t)
 
+    writer = open_log(log_file, force)
     try:
-        if mission_file:
-            from zenomission.export.readers import read_plan
-
-            _replay, _ = read_plan(mission_file)
-        replay = None
-        if mission_file:
-            from zenomission.export.readers import read_plan
-
-            replay, _ = read_plan(mission_file)
-        result = simulate(
-            params,
-            scen,
-            TRACKERS[tracker](),
-            seed=seed,
-            max_time_s=max_time_s,
-            progress=progress,
-            replay=replay,
-        )
+        with sigterm_as_interrupt():
+            result = simulate(
+                params,
+                scen,
+                TRACKERS[tracker](),
+                seed=seed,
+                max_time_s=max_time_s,
+                progress=progress,
+                replay=replay,
+                writer=writer,
+            )
+    except BaseException:
+        writer.abandon()
+        raise
     finally:
         if progress is not None:
             bar.stop()
-    write_atomic(log_file, "\n".join(result.log_lines()) + "\n", force=force)
     doc = summary(result)
-    if summary_file:
-        write_atomic(summary_file, json.dumps(doc, indent=2) + "\n", force=force)
-    if plot_file:
+    if plot_file and not result.interrupted:
         from zenomission.plot import run_png
 
         write_atomic(plot_file, run_png(result), force=force)
@@ -153,7 +153,7 @@ def command(
         (
             "mission time",
             duration_text(doc["duration_s"])
-            + (" (gave up: --max-time reached)" if doc["timed_out"] else ""),
+            + (f" (stopped: {result.stopped})" if result.stopped else ""),
         ),
         (
             "phases",
@@ -182,5 +182,21 @@ def command(
         ("time outside area", f"{sc['time_outside_area_s']:.0f} s"),
         ("end, from recovery", f"{sc.get('final_distance_to_recovery_m', float('nan')):.1f} m"),
     ]
+    if "commands" in doc:
+        cmd = doc["commands"]
+        rows.append(
+            (
+                "commands",
+                f"{cmd['uploads']} uploads ({cmd['uploads_circumnavigating']} while going round), "
+                f"vehicle standing {100 * cmd['standstill_fraction']:.1f} % of the mission",
+            )
+        )
     figures_table("simulation", rows)
-    console.print(f"wrote {log_file}" + "".join(f", {p}" for p in (summary_file, plot_file) if p))
+    end_run(
+        "simulate",
+        result,
+        writer,
+        summary_file,
+        force,
+        "".join(f", {p}" for p in (plot_file,) if p),
+    )

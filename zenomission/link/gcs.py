@@ -24,7 +24,7 @@ from zenomission.link.mav import (
     mission_items,
     send_item,
 )
-from zenomission.mission import Mission, Waypoint
+from zenomission.mission import Mission
 
 
 class LinkError(ZenoError):
@@ -38,11 +38,68 @@ def _item_matcher(seq: int) -> Callable[[Any], bool]:
     return match
 
 
+class Uplink:
+    """Bytes sent to the vehicle, against a budget (bytes per second of vehicle time, as a
+    shared telemetry radio carries them), and per minute for the log.
+
+    Required messages always go (the budget may go into debt); optional ones (a steering
+    target that a later one replaces) ask :meth:`room` first.
+    """
+
+    def __init__(self, budget_bps: float | None) -> None:
+        self.budget_bps = budget_bps
+        self.total = 0
+        self.tokens = 0.0 if budget_bps is None else budget_bps  # one second's worth
+        self._t: float | None = None
+        self.minute: list[int] = []  # bytes in each whole minute of vehicle time so far
+        self._minute_start: float | None = None
+        self._minute_bytes = 0
+
+    def refill(self, vehicle_t_s: float) -> None:
+        """Add what the budget allows since the last call (vehicle time, s)."""
+        if self._t is not None and self.budget_bps is not None and vehicle_t_s > self._t:
+            self.tokens = min(
+                self.budget_bps, self.tokens + (vehicle_t_s - self._t) * self.budget_bps
+            )
+        self._t = vehicle_t_s
+        if self._minute_start is None:
+            self._minute_start = vehicle_t_s
+        while vehicle_t_s - self._minute_start >= 60.0:
+            self.minute.append(self._minute_bytes)
+            self._minute_bytes = 0
+            self._minute_start += 60.0
+
+    def spend(self, n: int) -> None:
+        """Count ``n`` bytes sent."""
+        self.total += n
+        self._minute_bytes += n
+        self.tokens -= n
+
+    def room(self, n: int) -> bool:
+        """True if ``n`` more bytes fit in the budget now."""
+        return self.budget_bps is None or self.tokens >= n
+
+
+class _Metered:
+    """Stands in for a pymavlink connection's writer and counts every byte sent."""
+
+    def __init__(self, conn: Any, uplink: Uplink) -> None:
+        self.conn = conn
+        self.uplink = uplink
+
+    def write(self, buf: bytes) -> Any:
+        self.uplink.spend(len(buf))
+        return self.conn.write(buf)
+
+
 class GroundLink:
     """A MAVLink connection to one vehicle, with the mission protocol as a ground station.
 
     ``on_message`` receives every message read while waiting for an answer, so that
-    telemetry is not lost during an upload.
+    telemetry is not lost during an upload. Time-outs are set in the vehicle's seconds
+    (``timeout_s``) and follow the round trip the link shows: a vehicle's clock is read
+    from its messages (``time_boot_ms``), so that a rehearsal at ``sitl --speedup 50``
+    waits for an answer as long, in the vehicle's time, as a real vehicle would need.
     """
 
     def __init__(
@@ -51,26 +108,88 @@ class GroundLink:
         on_message: Callable[[Any], None] | None = None,
         timeout_s: float = 1.0,
         tries: int = 5,
+        budget_bps: float | None = None,
     ) -> None:
         self.conn = connect(url, 255, 190)
+        self.uplink = Uplink(budget_bps)
+        self.conn.mav.file = _Metered(self.conn, self.uplink)
         self.on_message = on_message or (lambda msg: None)
         self.timeout_s = timeout_s
         self.tries = tries
         self.target = (1, 1)
+        self.heartbeat: Any = None
         self.state_name = "IDLE"
         self.last_heartbeat = 0.0
+        self.last_heard = 0.0
+        #: The vehicle's clock (s, from time_boot_ms) and the wall time it was read.
+        self.vehicle_t_s: float | None = None
+        self._vehicle_wall = 0.0
+        self._rate_ref: tuple[float, float] | None = None
+        #: Vehicle seconds per wall second (1 for a real vehicle, K for sitl --speedup K).
+        self.rate = 1.0
+        self.srtt_wall_s = 0.0
+        #: The vehicle's last STATUSTEXT.
+        self.last_said: str | None = None
+        self._next_gcs_heartbeat = 0.0
+
+    # --- time -------------------------------------------------------------------------------------
+    def vehicle_now(self) -> float:
+        """The vehicle's clock now (s), extrapolated from its last message at its rate."""
+        if self.vehicle_t_s is None:
+            return 0.0
+        return self.vehicle_t_s + (time.monotonic() - self._vehicle_wall) * self.rate
+
+    def wall_timeout(self, vehicle_s: float | None = None) -> float:
+        """Wall seconds to wait for an answer: ``vehicle_s`` (default ``timeout_s``) of the
+        vehicle's time, and at least three round trips of the link."""
+        base = (self.timeout_s if vehicle_s is None else vehicle_s) / self.rate
+        return max(base, 3.0 * self.srtt_wall_s, 0.01)
+
+    def _clock(self, msg: Any) -> None:
+        t_ms = getattr(msg, "time_boot_ms", None)
+        if t_ms is None or msg.get_srcSystem() != self.target[0]:
+            return
+        now = time.monotonic()
+        t = t_ms / 1000.0
+        if self._rate_ref is None or t < self._rate_ref[0]:
+            self._rate_ref = (t, now)  # first reading, or the vehicle rebooted
+        elif now - self._rate_ref[1] >= 1.0:
+            sample = (t - self._rate_ref[0]) / (now - self._rate_ref[1])
+            self.rate = max(0.05, 0.5 * self.rate + 0.5 * sample) if sample > 0 else self.rate
+            self._rate_ref = (t, now)
+        self.vehicle_t_s = t
+        self._vehicle_wall = now
+        self.uplink.refill(t)
+
+    def gcs_heartbeat(self, force: bool = False) -> None:
+        """Our HEARTBEAT, once a second of the vehicle's time (a vehicle counts a ground
+        station's heartbeats on its own clock: ArduSub's GCS failsafe does)."""
+        now = time.monotonic()
+        if force or now >= self._next_gcs_heartbeat:
+            self._next_gcs_heartbeat = now + 1.0 / max(self.rate, 1.0)
+            self.conn.mav.heartbeat_send(
+                mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0
+            )
 
     def recv(self, timeout_s: float = 0.0) -> Any:
-        """One message (or None), book-keeping the heartbeat and state."""
+        """One message (or None), book-keeping the heartbeat, state, clock and STATUSTEXT."""
+        self.gcs_heartbeat()
         msg = self.conn.recv_match(
             blocking=timeout_s > 0, timeout=timeout_s if timeout_s > 0 else None
         )
         if msg is None or msg.get_type() == "BAD_DATA":
             return None
-        if msg.get_type() == "HEARTBEAT" and msg.type != mavlink.MAV_TYPE_GCS:
+        kind = msg.get_type()
+        if kind == "HEARTBEAT" and msg.type != mavlink.MAV_TYPE_GCS:
             self.target = (msg.get_srcSystem(), msg.get_srcComponent())
+            self.heartbeat = msg
             self.state_name = STATE_OF_MODE.get(msg.custom_mode, self.state_name)
             self.last_heartbeat = time.monotonic()
+        if msg.get_srcSystem() == self.target[0]:
+            self.last_heard = time.monotonic()
+        if kind == "STATUSTEXT":
+            self.last_said = str(msg.text).rstrip("\x00")
+        self._clock(msg)
         self.on_message(msg)
         return msg
 
@@ -78,9 +197,7 @@ class GroundLink:
         """Wait for the vehicle's first HEARTBEAT (the udpin side learns our address from it)."""
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
-            self.conn.mav.heartbeat_send(
-                mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0
-            )
+            self.gcs_heartbeat(force=True)
             end = time.monotonic() + 0.5
             while time.monotonic() < end:
                 msg = self.recv(0.1)
@@ -114,15 +231,18 @@ class GroundLink:
                         m.get_type() in ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK")
                         and getattr(m, "mission_type", MISSION) == mission_type
                     ),
-                    self.timeout_s * (2 if not sent_any else 1),
+                    self.wall_timeout(self.timeout_s * (2 if not sent_any else 1)),
                 )
                 if msg is None:
                     break  # time-out: start again with MISSION_COUNT (or the vehicle re-requests)
                 if msg.get_type() == "MISSION_ACK":
                     if msg.type == mavlink.MAV_MISSION_ACCEPTED:
                         return
+                    if msg.type == mavlink.MAV_MISSION_INVALID_SEQUENCE:
+                        continue  # ArduPilot: an item it did not ask for (a repeat); it asks again
                     result = mavlink.enums["MAV_MISSION_RESULT"][msg.type].name
-                    raise LinkError(f"the vehicle refused the {name} upload: {result}")
+                    said = f" ({self.last_said})" if self.last_said else ""
+                    raise LinkError(f"the vehicle refused the {name} upload: {result}{said}")
                 if 0 <= msg.seq < len(items):
                     send_item(self.conn, ts, tc, items[msg.seq]._replace(mission_type=mission_type))
                     sent_any = True
@@ -140,7 +260,7 @@ class GroundLink:
                     m.get_type() == "MISSION_COUNT"
                     and getattr(m, "mission_type", MISSION) == mission_type
                 ),
-                self.timeout_s,
+                self.wall_timeout(),
             )
             if msg is None:
                 continue
@@ -150,7 +270,7 @@ class GroundLink:
             while len(items) < count and misses < self.tries * count + self.tries:
                 seq = min(set(range(count)) - set(items))
                 self.conn.mav.mission_request_int_send(ts, tc, seq, mission_type)
-                got = self._wait(_item_matcher(seq), self.timeout_s / 2)
+                got = self._wait(_item_matcher(seq), self.wall_timeout(self.timeout_s / 2))
                 if got is None:
                     misses += 1
                     continue
@@ -170,7 +290,7 @@ class GroundLink:
                     m.get_type() == "MISSION_ACK"
                     and getattr(m, "mission_type", MISSION) == mission_type
                 ),
-                self.timeout_s,
+                self.wall_timeout(),
             )
             if msg is not None:
                 if msg.type != mavlink.MAV_MISSION_ACCEPTED:
@@ -178,94 +298,34 @@ class GroundLink:
                 return
         raise LinkError("clear: no answer")
 
-    def command(self, command: int, *params: float) -> None:
-        """COMMAND_LONG until COMMAND_ACK; raises LinkError if not accepted."""
+    def command(self, command: int, *params: float, tries: int | None = None) -> None:
+        """COMMAND_LONG until COMMAND_ACK (``confirmation`` counts the repeats, so that a
+        vehicle can tell a repeat from a new command); raises LinkError if not accepted,
+        quoting the vehicle's last STATUSTEXT."""
         ts, tc = self.target
         p = [*params, 0, 0, 0, 0, 0, 0, 0][:7]
-        for attempt in range(self.tries):
+        name = mavlink.enums["MAV_CMD"][command].name
+        for attempt in range(tries or self.tries):
+            sent = time.monotonic()
+            self.last_said = None
             self.conn.mav.command_long_send(ts, tc, command, attempt, *p)
             msg = self._wait(
-                lambda m: m.get_type() == "COMMAND_ACK" and m.command == command, self.timeout_s
+                lambda m: m.get_type() == "COMMAND_ACK" and m.command == command,
+                self.wall_timeout(),
             )
             if msg is not None:
+                self.srtt_wall_s = 0.8 * self.srtt_wall_s + 0.2 * (time.monotonic() - sent)
+                if msg.result == mavlink.MAV_RESULT_IN_PROGRESS:
+                    continue
                 if msg.result != mavlink.MAV_RESULT_ACCEPTED:
+                    # The reason usually follows as a STATUSTEXT: give it a moment to arrive.
+                    self._wait(lambda m: m.get_type() == "STATUSTEXT", self.wall_timeout(0.5))
+                    said = f": {self.last_said}" if self.last_said else ""
                     raise LinkError(
-                        f"{mavlink.enums['MAV_CMD'][command].name} refused ({mavlink.enums['MAV_RESULT'][msg.result].name})"
+                        f"{name} refused ({mavlink.enums['MAV_RESULT'][msg.result].name}){said}"
                     )
                 return
-        raise LinkError(f"{mavlink.enums['MAV_CMD'][command].name}: no answer")
-
-
-class PlannerLink:
-    """The planner's Link over MAVLink: the mission manager's commands as protocol steps.
-
-    The state comes from the vehicle's HEARTBEAT; a command the vehicle refuses is
-    logged, never fatal (the planner's sequencer tries again).
-    """
-
-    def __init__(
-        self,
-        ground: GroundLink,
-        home: Callable[[], tuple[float, float]],
-        log: Callable[[str], None],
-    ) -> None:
-        self.ground = ground
-        self.home = home
-        self.log = log
-
-    def state(self) -> str:
-        """The mission manager's state as last heard."""
-        return self.ground.state_name
-
-    def _do(self, what: str, fn: Callable[[], None], *expect: str) -> None:
-        try:
-            fn()
-        except LinkError as exc:
-            self.log(f"refused: {what}: {exc}")
-            return
-        self._expect(*expect)
-
-    def upload(self, waypoints: Sequence[Waypoint]) -> None:
-        """Upload a waypoint list as a MISSION."""
-        mission = Mission("fly", tuple(waypoints), self.home(), waypoints[-1].ll, ())
-        self._do("upload", lambda: self.ground.upload_items(mission_items(mission)), "READY")
-
-    def start(self) -> None:
-        """MAV_CMD_MISSION_START (or continue from PAUSED)."""
-        if self.ground.state_name == "PAUSED":
-            self._do(
-                "start",
-                lambda: self.ground.command(mavlink.MAV_CMD_DO_PAUSE_CONTINUE, 1),
-                "RUNNING",
-                "COMPLETED",
-            )
-        else:
-            self._do(
-                "start",
-                lambda: self.ground.command(mavlink.MAV_CMD_MISSION_START, 0, 0),
-                "RUNNING",
-                "COMPLETED",
-            )
-
-    def pause(self) -> None:
-        """MAV_CMD_DO_PAUSE_CONTINUE 0."""
-        self._do(
-            "pause", lambda: self.ground.command(mavlink.MAV_CMD_DO_PAUSE_CONTINUE, 0), "PAUSED"
-        )
-
-    def delete(self) -> None:
-        """MISSION_CLEAR_ALL."""
-        self._do("delete", lambda: self.ground.clear(MISSION), "IDLE")
-
-    def _expect(self, *states: str) -> None:
-        # The stub sends a HEARTBEAT on every change: wait briefly for it, unless it came
-        # already (with the acknowledgement).
-        if self.ground.state_name in states:
-            return
-        self.ground._wait(
-            lambda m: m.get_type() == "HEARTBEAT" and STATE_OF_MODE.get(m.custom_mode) in states,
-            0.5,
-        )
+        raise LinkError(f"{name}: no answer after {tries or self.tries} tries")
 
 
 def plan_items(mission: Mission, fence: bool = True) -> dict[int, list[Item]]:

@@ -1,19 +1,34 @@
 """``zenomission sitl``: the closed-loop vehicle stub served over MAVLink 2.
 
-The same stub as ``simulate`` (mission-manager state machine, unicycle, sensor on the
-scenario's field), on a clock running ``speedup`` times faster than the wall, from the first command
-(upload, clear or COMMAND_LONG) of a ground station. The
-mission protocol follows mavlink.io for MISSION, FENCE and RALLY; mission-manager
-commands map onto it: an upload -> READY, MISSION_START -> RUNNING, DO_PAUSE_CONTINUE
-0/1 -> PAUSED/RUNNING, MISSION_CLEAR_ALL -> IDLE. The HEARTBEAT's custom_mode is the
-state (see ``CUSTOM_MODES`` in mav.py: RUNNING shows as AUTO, PAUSED as POSHOLD); a
-HEARTBEAT also goes out on every change of state.
+The same stub as ``simulate`` (vehicle, sensor on the scenario's field), on a clock
+running ``speedup`` times faster than the wall, with one of two personalities:
+
+* ``zeno`` (default): Zeno's mission manager mapped onto MAVLink. An upload -> READY,
+  MISSION_START -> RUNNING, DO_PAUSE_CONTINUE 0/1 -> PAUSED/RUNNING, MISSION_CLEAR_ALL
+  -> IDLE. The HEARTBEAT (autopilot GENERIC: this is not ArduPilot) carries the state in
+  custom_mode (``CUSTOM_MODES`` in mav.py); a HEARTBEAT also goes out on every change.
+  The clock starts at the first command (upload, clear or COMMAND_LONG).
+* ``ardupilot``: enough of ArduSub (``--frame sub``) or ArduRover on a boat (``--frame
+  boat``) to test a ground station without the real binaries: a position estimate that
+  becomes usable after ``EKF_READY_S`` (EKF_STATUS_REPORT, GPS_RAW_INT), arming
+  (refused before that, with a STATUSTEXT), modes (MANUAL, AUTO, GUIDED, the hold mode),
+  AUTO missions (item 0 home, NAV_WAYPOINT, DO_CHANGE_SPEED, NAV_LOITER_UNLIM),
+  GUIDED targets (SET_POSITION_TARGET_GLOBAL_INT), and a pilot who takes over at a given
+  time (``pilot_at_s``). Its clock starts when a ground station is first heard.
+
+The mission protocol follows mavlink.io for MISSION, FENCE and RALLY. A repeated
+COMMAND_LONG (confirmation > 0) that finds the vehicle already where the command leads
+is acknowledged as accepted: its first copy arrived, its acknowledgement was lost.
+
+The link can be impaired in each direction (``latency_s``, ``jitter_s``, ``loss``: in
+simulated seconds, seeded from the scenario), in order as a telemetry radio delivers.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -34,14 +49,89 @@ from zenomission.link.mav import (
     send_item,
     waypoints_of,
 )
+from zenomission.mission import Waypoint
 from zenomission.params import Params
 from zenomission.sim.clock import StubClock
 from zenomission.sim.scenario import Scenario
 from zenomission.sim.vehicle import CommandRefused, State
 
+#: The vehicle re-requests a mission item after this long (s of wall time: a ground
+#: station answers in its own time, whatever the speed-up), then RETRY_S.
 FIRST_RETRY_S = 1.5
 RETRY_S = 0.25
 MAX_TRIES = 5
+#: The ArduPilot stub's position estimate becomes usable this long after its start (s).
+EKF_READY_S = 8.0
+
+
+@dataclass(frozen=True)
+class StubOptions:
+    """How the stub is served: personality (``zeno`` or ``ardupilot``), frame (``sub`` or
+    ``boat``), speed-up, system id, the link's impairment in each direction (s, s,
+    probability), and test options: the fraction of incoming mission messages dropped,
+    the vehicle clock at start (s: a vehicle that booted long ago), a vehicle that
+    refuses every command, and the simulated time a pilot takes over (ardupilot)."""
+
+    autopilot: str = "zeno"
+    frame: str = "sub"
+    speedup: float = 1.0
+    sysid: int = 1
+    latency_s: float = 0.0
+    jitter_s: float = 0.0
+    loss: float = 0.0
+    drop_mission: float = 0.0
+    boot_s: float = 0.0
+    refuse_all: bool = False
+    pilot_at_s: float | None = None
+
+
+class Impairment:
+    """One direction of a link: each message is lost with probability ``loss``, else
+    delivered ``latency + U(0, jitter)`` later, never before the one sent before it."""
+
+    def __init__(self, latency_s: float, jitter_s: float, loss: float, rng: np.random.Generator):
+        self.latency_s = latency_s
+        self.jitter_s = jitter_s
+        self.loss = loss
+        self.rng = rng
+        self.queue: deque[tuple[float, Any]] = deque()
+        self._last = 0.0
+
+    @property
+    def active(self) -> bool:
+        """True if this direction delays or loses anything."""
+        return self.latency_s > 0 or self.jitter_s > 0 or self.loss > 0
+
+    def admit(self, t_s: float, item: Any) -> None:
+        """``item`` sent at link time ``t_s`` (s)."""
+        if self.loss > 0 and self.rng.random() < self.loss:
+            return
+        jitter = self.rng.uniform(0.0, self.jitter_s) if self.jitter_s > 0 else 0.0
+        self._last = max(self._last, t_s + self.latency_s + jitter)
+        self.queue.append((self._last, item))
+
+    def due(self, t_s: float) -> list[Any]:
+        """Items whose time has come at link time ``t_s`` (s), in order."""
+        out = []
+        while self.queue and self.queue[0][0] <= t_s:
+            out.append(self.queue.popleft()[1])
+        return out
+
+
+class _ImpairedWriter:
+    """Stands in for a pymavlink connection's writer: outgoing bytes go through an Impairment."""
+
+    def __init__(self, conn: Any, impairment: Impairment, now: Callable[[], float]) -> None:
+        self.conn = conn
+        self.impairment = impairment
+        self.now = now
+
+    def write(self, buf: bytes) -> None:
+        self.impairment.admit(self.now(), bytes(buf))
+
+    def pump(self) -> None:
+        for buf in self.impairment.due(self.now()):
+            self.conn.write(buf)
 
 
 @dataclass
@@ -57,18 +147,21 @@ class Upload:
 
 
 class SitlVehicle:
-    """The stub as a MAVLink vehicle; call :meth:`run` (or :meth:`step` from a test)."""
+    """The stub as a MAVLink vehicle with Zeno's mission manager; call :meth:`run` (or
+    :meth:`step` from a test). :class:`ArduPilotSitl` is the ArduPilot personality."""
+
+    autopilot_id = mavlink.MAV_AUTOPILOT_GENERIC
+    vehicle_type = mavlink.MAV_TYPE_SUBMARINE
 
     def __init__(
         self,
         params: Params,
         scenario: Scenario,
         url: str = "udpin:127.0.0.1:14550",
-        speedup: float = 1.0,
-        sysid: int = 1,
-        drop_mission_fraction: float = 0.0,
+        options: StubOptions | None = None,
         log: Callable[[str], None] = print,
     ) -> None:
+        self.options = opts = options or StubOptions()
         self.params = params
         self.world = StubClock(params, scenario)
         self.fast = self.world.fast
@@ -77,39 +170,63 @@ class SitlVehicle:
         self.vehicle.on_reached = self._reached
         self.vehicle.on_state = lambda old, new: self._state_changed()
         self.drop_rng = np.random.default_rng([scenario.seed, 99])
-        self.conn = connect(url, sysid, 1)
-        self.speedup = speedup
-        self.drop = drop_mission_fraction
+        self.conn = connect(url, opts.sysid, 1)
+        self.speedup = opts.speedup
         self.log = log
         self.stores: dict[int, list[Item]] = {t: [] for t in MISSION_TYPES}
         self.upload: Upload | None = None
         self.fence: Polygon | None = None
+        self._wall_start = time.monotonic()
+        self.down = Impairment(
+            opts.latency_s, opts.jitter_s, opts.loss, np.random.default_rng([scenario.seed, 101])
+        )
+        self.up = Impairment(
+            opts.latency_s, opts.jitter_s, opts.loss, np.random.default_rng([scenario.seed, 102])
+        )
+        self._writer: _ImpairedWriter | None = None
+        if self.down.active:
+            self._writer = _ImpairedWriter(self.conn, self.down, self.link_now)
+            self.conn.mav.file = self._writer
         #: The simulated clock starts at the first command from a ground station, so that a
         #: rehearsal does not depend on how long the operator took to connect.
         self.wall0: float | None = None
         self.peer_seen = False
         self.last_heartbeat = -1.0
-        self.last_current = -1.0
         self.held_by_fence = False
         self.been_inside = False
 
-    # --- outgoing ---------------------------------------------------------------------------
+    # --- clocks -----------------------------------------------------------------------------------
+    def link_now(self) -> float:
+        """The link's clock (s, simulated: wall time since start x speedup)."""
+        return (time.monotonic() - self._wall_start) * self.speedup
+
     def _boot_ms(self) -> int:
-        return int(self.world.t_s * 1000)
+        return int((self.world.t_s + self.options.boot_s) * 1000)
+
+    def _retry_s(self, first: bool) -> float:
+        """Wall seconds before re-requesting a mission item: more than a round trip."""
+        base = FIRST_RETRY_S if first else RETRY_S
+        rtt = 2.0 * (self.options.latency_s + self.options.jitter_s) / self.speedup
+        return max(base, 1.5 * rtt)
+
+    # --- outgoing ---------------------------------------------------------------------------
+    def custom_mode(self) -> int:
+        """The HEARTBEAT's custom_mode: the mission manager's state."""
+        return CUSTOM_MODES[self.vehicle.state_name]
+
+    def armed(self) -> bool:
+        """True while the vehicle drives its thrusters."""
+        return self.vehicle.state_name == "RUNNING"
 
     def heartbeat(self) -> None:
-        """HEARTBEAT: submarine, ArduPilot-style, custom_mode = the mission manager's state."""
-        state = self.vehicle.state_name
+        """HEARTBEAT: the vehicle type, the autopilot, custom_mode, armed flag, status."""
+        armed = self.armed()
         base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (
-            mavlink.MAV_MODE_FLAG_SAFETY_ARMED if state == "RUNNING" else 0
+            mavlink.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0
         )
-        status = mavlink.MAV_STATE_ACTIVE if state == "RUNNING" else mavlink.MAV_STATE_STANDBY
+        status = mavlink.MAV_STATE_ACTIVE if armed else mavlink.MAV_STATE_STANDBY
         self.conn.mav.heartbeat_send(
-            mavlink.MAV_TYPE_SUBMARINE,
-            mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
-            base,
-            CUSTOM_MODES[state],
-            status,
+            self.vehicle_type, self.autopilot_id, base, self.custom_mode(), status
         )
 
     def status(self, text: str, severity: int = 4) -> None:
@@ -175,7 +292,7 @@ class SitlVehicle:
         ):
             if getattr(msg, "target_system", 1) not in (0, self.conn.source_system):
                 return
-            if self.drop and self.drop_rng.random() < self.drop:
+            if self.options.drop_mission and self.drop_rng.random() < self.options.drop_mission:
                 return  # the test option: lose this mission message
         if kind == "MISSION_COUNT":
             self._begin_upload(msg)
@@ -203,10 +320,30 @@ class SitlVehicle:
         elif kind == "COMMAND_LONG":
             self._command(msg)
 
+    def _refusing(self, msg: Any, what: str, mission_type: int | None = None) -> bool:
+        """The test option that refuses everything: say so and refuse ``msg``."""
+        if not self.options.refuse_all:
+            return False
+        self.status(f"{what} refused: vehicle locked by its operator")
+        if mission_type is None:
+            self.conn.mav.command_ack_send(msg.command, mavlink.MAV_RESULT_DENIED)
+        else:
+            self._ack(msg, mavlink.MAV_MISSION_DENIED, mission_type)
+        return True
+
+    def _may_upload(self, mission_type: int, count: int) -> str | None:
+        """Why an upload of ``count`` items cannot begin now (None if it can)."""
+        if mission_type == MISSION and count > 0 and self.vehicle.state is not State.IDLE:
+            return f"upload refused in {self.vehicle.state_name}: pause and clear first"
+        return None
+
     def _begin_upload(self, msg: Any) -> None:
         t = getattr(msg, "mission_type", MISSION)
-        if t == MISSION and msg.count > 0 and self.vehicle.state is not State.IDLE:
-            self.status(f"upload refused in {self.vehicle.state_name}: pause and clear first")
+        if self._refusing(msg, "upload", t):
+            return
+        problem = self._may_upload(t, msg.count)
+        if problem:
+            self.status(problem)
             self._ack(msg, mavlink.MAV_MISSION_DENIED, t)
             return
         if msg.count == 0:
@@ -238,7 +375,15 @@ class SitlVehicle:
 
     def _check(self, item: Item, mission_type: int) -> int | None:
         """The MISSION_RESULT for an item the vehicle cannot fly, or None."""
-        if mission_type != MISSION or item.command != mavlink.MAV_CMD_NAV_WAYPOINT or item.seq == 0:
+        if (
+            mission_type != MISSION
+            or item.seq == 0
+            or item.command
+            not in (
+                mavlink.MAV_CMD_NAV_WAYPOINT,
+                mavlink.MAV_CMD_NAV_LOITER_UNLIM,
+            )
+        ):
             return None
         if (
             item.frame
@@ -252,12 +397,19 @@ class SitlVehicle:
             return mavlink.MAV_MISSION_INVALID_PARAM5_X  # outside the uploaded fence
         return None
 
+    def _load(self, items: list[Item]) -> str | None:
+        """Hand a new MISSION to the vehicle; the reason if it refuses."""
+        try:
+            self.vehicle.upload(waypoints_of(items))
+        except CommandRefused as exc:
+            return str(exc)
+        return None
+
     def _commit(self, mission_type: int, items: list[Item], msg: Any) -> None:
         if mission_type == MISSION and items:
-            try:
-                self.vehicle.upload(waypoints_of(items))
-            except CommandRefused as exc:
-                self.status(str(exc))
+            problem = self._load(items)
+            if problem:
+                self.status(problem)
                 self._ack(msg, mavlink.MAV_MISSION_DENIED, mission_type)
                 return
         self.stores[mission_type] = list(items)
@@ -272,6 +424,8 @@ class SitlVehicle:
 
     def _clear(self, msg: Any) -> None:
         t = getattr(msg, "mission_type", MISSION)
+        if self._refusing(msg, "clear", t):
+            return
         if t in (MISSION, mavlink.MAV_MISSION_TYPE_ALL) and self.vehicle.state is not State.IDLE:
             try:
                 self.vehicle.delete()
@@ -286,39 +440,57 @@ class SitlVehicle:
         self._ack(msg, mavlink.MAV_MISSION_ACCEPTED, t)
 
     def _command(self, msg: Any) -> None:
+        if self._refusing(
+            msg,
+            mavlink.enums["MAV_CMD"][msg.command].name
+            if msg.command in mavlink.enums["MAV_CMD"]
+            else "command",
+        ):
+            return
+        result = self.run_command(msg)
+        self.conn.mav.command_ack_send(msg.command, result)
+
+    def run_command(self, msg: Any) -> int:
+        """Carry out a COMMAND_LONG; returns the MAV_RESULT."""
         cmd = msg.command
-        result = mavlink.MAV_RESULT_ACCEPTED
+        v = self.vehicle
+        # A repeat whose first copy already took effect (its acknowledgement was lost).
+        repeat = msg.confirmation > 0
         try:
             if cmd == mavlink.MAV_CMD_MISSION_START:
+                if repeat and v.state in (State.RUNNING, State.COMPLETED):
+                    return mavlink.MAV_RESULT_ACCEPTED
                 self.held_by_fence = False
-                self.vehicle.start()
+                v.start()
             elif cmd == mavlink.MAV_CMD_DO_PAUSE_CONTINUE:
                 if int(msg.param1) == 0:
-                    self.vehicle.pause()
+                    if repeat and v.state is State.PAUSED:
+                        return mavlink.MAV_RESULT_ACCEPTED
+                    v.pause()
                 else:
+                    if repeat and v.state in (State.RUNNING, State.COMPLETED):
+                        return mavlink.MAV_RESULT_ACCEPTED
                     self.held_by_fence = False
-                    self.vehicle.start()
+                    v.start()
             elif cmd == mavlink.MAV_CMD_DO_SET_MODE:
-                pass  # the stub has one mode: its mission manager
+                pass  # Zeno's manager has one mode
             elif cmd == mavlink.MAV_CMD_GET_HOME_POSITION:
-                self.conn.mav.home_position_send(
-                    round(self.home[0] * 1e7),
-                    round(self.home[1] * 1e7),
-                    0,
-                    0,
-                    0,
-                    0,
-                    [1, 0, 0, 0],
-                    0,
-                    0,
-                    0,
-                )
+                self.home_position()
+            elif cmd == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
+                pass  # the stub's streams have fixed rates
             else:
-                result = mavlink.MAV_RESULT_UNSUPPORTED
+                return mavlink.MAV_RESULT_UNSUPPORTED
         except CommandRefused as exc:
             self.status(str(exc))
-            result = mavlink.MAV_RESULT_DENIED
-        self.conn.mav.command_ack_send(cmd, result)
+            self.heartbeat()  # the state it stays in, so the ground station can act on it
+            return mavlink.MAV_RESULT_DENIED
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def home_position(self) -> None:
+        """HOME_POSITION: the launch point."""
+        self.conn.mav.home_position_send(
+            round(self.home[0] * 1e7), round(self.home[1] * 1e7), 0, 0, 0, 0, [1, 0, 0, 0], 0, 0, 0
+        )
 
     # --- the clock -------------------------------------------------------------------------------
     def _nav(self) -> None:
@@ -340,21 +512,41 @@ class SitlVehicle:
             self.held_by_fence = True
             self.status("left the fence: holding (PAUSED)", severity=2)
 
-    def step(self) -> None:
-        """One turn of the loop: messages, upload time-outs, the clock, heartbeats."""
+    def starts_clock(self, msg: Any) -> bool:
+        """True if ``msg`` starts the simulated clock (a command)."""
+        return msg.get_type() in ("MISSION_COUNT", "COMMAND_LONG", "MISSION_CLEAR_ALL")
+
+    def tick(self) -> None:
+        """Once per loop, after the clock advanced (the ArduPilot stub's pilot, streams)."""
+
+    def periodic(self) -> None:
+        """Once a second: HEARTBEAT, MISSION_CURRENT, SYS_STATUS."""
+        self.heartbeat()
+        self.mission_current()
+        self.conn.mav.sys_status_send(0, 0, 0, 500, 16000, -1, -1, 0, 0, 0, 0, 0, 0)
+
+    def _incoming(self) -> list[Any]:
+        msgs = []
         while (msg := self.conn.recv_match(blocking=False)) is not None:
             if msg.get_type() != "BAD_DATA":
-                self.peer_seen = True
-                if self.wall0 is None and msg.get_type() in (
-                    "MISSION_COUNT",
-                    "COMMAND_LONG",
-                    "MISSION_CLEAR_ALL",
-                ):
-                    self.wall0 = time.monotonic()
-                self.handle(msg)
+                msgs.append(msg)
+        if not self.up.active:
+            return msgs
+        now = self.link_now()
+        for msg in msgs:
+            self.up.admit(now, msg)
+        return self.up.due(now)
+
+    def step(self) -> None:
+        """One turn of the loop: messages, upload time-outs, the clock, heartbeats."""
+        for msg in self._incoming():
+            self.peer_seen = True
+            if self.wall0 is None and self.starts_clock(msg):
+                self.wall0 = time.monotonic()
+            self.handle(msg)
         now = time.monotonic()
         up = self.upload
-        if up is not None and now - up.last_request > (FIRST_RETRY_S if not up.items else RETRY_S):
+        if up is not None and now - up.last_request > self._retry_s(not up.items):
             if up.tries >= MAX_TRIES:
                 self.conn.mav.mission_ack_send(
                     up.sender[0],
@@ -370,18 +562,244 @@ class SitlVehicle:
                 self._request(up, len(up.items))
         if self.wall0 is not None:  # the clock has not started before the first command
             self.world.advance_to((now - self.wall0) * self.speedup, self._nav, self._reading)
+            self.tick()
+        if self._writer is not None:
+            self._writer.pump()
         if not self.peer_seen:
             return  # nobody to talk to yet (a udpin link learns its peer from the first message)
-        if self.wall0 is None and now - self.last_heartbeat >= 1.0:
+        if self.wall0 is None and now - self.last_heartbeat >= 1.0 / max(1.0, self.speedup):
             self.telemetry()  # waiting at t = 0: say where the vehicle is
-        if now - self.last_heartbeat >= 1.0:
+        if now - self.last_heartbeat >= 1.0 / max(1.0, self.speedup):
             self.last_heartbeat = now
-            self.heartbeat()
-            self.mission_current()
-            self.conn.mav.sys_status_send(0, 0, 0, 500, 16000, -1, -1, 0, 0, 0, 0, 0, 0)
+            self.periodic()
 
     def run(self, until: Callable[[], bool] = lambda: False) -> None:
         """Serve until ``until()`` is true (or Ctrl-C)."""
         while not until():
             self.step()
             time.sleep(0.002)
+
+
+#: Mode numbers of the ArduPilot stub, by frame (ArduSub's, ArduRover's).
+AP_MODES = {
+    "sub": {"MANUAL": 19, "ALT_HOLD": 2, "AUTO": 3, "GUIDED": 4, "HOLD": 16},
+    "boat": {"MANUAL": 0, "HOLD": 4, "AUTO": 10, "GUIDED": 15},
+}
+
+
+class ArduPilotSitl(SitlVehicle):
+    """The stub with ArduPilot's personality (see the module docstring)."""
+
+    autopilot_id = mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
+
+    def __init__(
+        self,
+        params: Params,
+        scenario: Scenario,
+        url: str = "udpin:127.0.0.1:14550",
+        options: StubOptions | None = None,
+        log: Callable[[str], None] = print,
+    ) -> None:
+        super().__init__(params, scenario, url, options, log)
+        frame = self.options.frame
+        self.modes = AP_MODES[frame]
+        self.vehicle_type = (
+            mavlink.MAV_TYPE_SUBMARINE if frame == "sub" else mavlink.MAV_TYPE_SURFACE_BOAT
+        )
+        self.mode = "MANUAL"
+        self.is_armed = False
+        self.speed_mps = params.speed_mps
+        self.current = 1
+        self._seqs: list[int] = []
+        self.vehicle.halt()
+        self.pilot_done = False
+        self._last_status = -1.0
+
+    def starts_clock(self, msg: Any) -> bool:
+        """An autopilot's clock runs from boot: here from the first message heard."""
+        return True
+
+    def custom_mode(self) -> int:
+        """The mode's number."""
+        return self.modes[self.mode]
+
+    def armed(self) -> bool:
+        """The arming state."""
+        return self.is_armed
+
+    def ekf_ready(self) -> bool:
+        """True once the position estimate is usable."""
+        return self.world.t_s >= EKF_READY_S
+
+    # --- what flies ---------------------------------------------------------------------------
+    def _route(self) -> list[tuple[int, Waypoint]]:
+        """The mission's NAV items (waypoints and the final loiter) as (item seq, waypoint),
+        with the speed of the DO_CHANGE_SPEED before each."""
+        speed = self.speed_mps
+        out: list[tuple[int, Waypoint]] = []
+        for it in self.stores[MISSION][1:]:
+            if it.command == mavlink.MAV_CMD_DO_CHANGE_SPEED and it.param2 > 0:
+                speed = it.param2
+            elif it.command in (mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_LOITER_UNLIM):
+                depth = -it.z if it.z < 0 else 0.0
+                out.append(
+                    (
+                        it.seq,
+                        Waypoint(it.x / 1e7, it.y / 1e7, depth, speed, "depth", 0.0, f"I{it.seq}"),
+                    )
+                )
+        return out
+
+    def _fly_auto(self) -> None:
+        route = self._route()
+        self._seqs = [seq for seq, _ in route]
+        start = next((k for k, seq in enumerate(self._seqs) if seq >= self.current), None)
+        if start is None:
+            self.vehicle.halt()
+            return
+        self.current = self._seqs[start]
+        self.vehicle.steer([w for _, w in route], start)
+
+    def _set_mode(self, name: str) -> int:
+        if name not in self.modes:
+            return mavlink.MAV_RESULT_DENIED
+        if name in ("AUTO", "GUIDED") and not self.ekf_ready():
+            self.status(f"Mode change to {name} failed: requires position")
+            return mavlink.MAV_RESULT_FAILED
+        self.mode = name
+        if name == "AUTO":
+            if not self.is_armed:
+                self.vehicle.halt()
+            else:
+                self._fly_auto()
+        else:
+            self.vehicle.halt()  # GUIDED waits for a target; HOLD and MANUAL stand
+        self.heartbeat()
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def _reached(self, index: int) -> None:
+        if self.mode != "AUTO" or index >= len(self._seqs):
+            return  # a GUIDED target reached: the vehicle holds there
+        seq = self._seqs[index]
+        self.conn.mav.mission_item_reached_send(seq)
+        if index + 1 < len(self._seqs):
+            self.current = self._seqs[index + 1]
+        self.mission_current()
+
+    def mission_current(self) -> None:
+        """MISSION_CURRENT: the item flown in AUTO."""
+        total = len(self.stores[MISSION])
+        self.conn.mav.mission_current_send(min(self.current, max(total - 1, 0)), total)
+
+    # --- incoming -----------------------------------------------------------------------------
+    def _may_upload(self, mission_type: int, count: int) -> str | None:
+        return None  # ArduPilot takes a new mission in any mode
+
+    def _load(self, items: list[Item]) -> str | None:
+        self.current = 1
+        return None
+
+    def _commit(self, mission_type: int, items: list[Item], msg: Any) -> None:
+        super()._commit(mission_type, items, msg)
+        if mission_type == MISSION:
+            self.status("Flight plan received", severity=6)
+            if self.mode == "AUTO" and self.is_armed:
+                self._fly_auto()
+
+    def _clear(self, msg: Any) -> None:
+        t = getattr(msg, "mission_type", MISSION)
+        if self._refusing(msg, "clear", t):
+            return
+        for k in MISSION_TYPES if t == mavlink.MAV_MISSION_TYPE_ALL else (t,):
+            self.stores[k] = []
+            if k == FENCE:
+                self.fence = None
+        self._ack(msg, mavlink.MAV_MISSION_ACCEPTED, t)
+
+    def handle(self, msg: Any) -> None:
+        """One incoming message; GUIDED targets besides the rest."""
+        if msg.get_type() == "SET_POSITION_TARGET_GLOBAL_INT":
+            self._target(msg)
+            return
+        super().handle(msg)
+
+    def _target(self, msg: Any) -> None:
+        if self.mode != "GUIDED" or not self.is_armed:
+            return  # ArduPilot ignores targets outside GUIDED
+        depth = -msg.alt if (self.options.frame == "sub" and msg.alt < 0) else 0.0
+        self.vehicle.steer([Waypoint(msg.lat_int / 1e7, msg.lon_int / 1e7, depth, self.speed_mps)])
+
+    def run_command(self, msg: Any) -> int:
+        """ArduPilot's answers: arming, modes, missions, speed."""
+        cmd = msg.command
+        if cmd == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
+            if int(msg.param1) == 1:
+                if not self.ekf_ready():
+                    self.status("PreArm: EKF3 waiting for GPS config data", severity=3)
+                    return mavlink.MAV_RESULT_FAILED
+                self.is_armed = True
+                self.status("Arming motors", severity=6)
+            else:
+                self.is_armed = False
+                self.vehicle.halt()
+                self.status("Disarming motors", severity=6)
+            self.heartbeat()
+            return mavlink.MAV_RESULT_ACCEPTED
+        if cmd == mavlink.MAV_CMD_DO_SET_MODE:
+            name = next((k for k, v in self.modes.items() if v == int(msg.param2)), None)
+            return self._set_mode(name) if name else mavlink.MAV_RESULT_DENIED
+        if cmd == mavlink.MAV_CMD_MISSION_START:
+            if not self.is_armed:
+                self.status("Mission start: not armed", severity=3)
+                return mavlink.MAV_RESULT_FAILED
+            self.current = 1
+            return self._set_mode("AUTO")
+        if cmd == mavlink.MAV_CMD_DO_SET_MISSION_CURRENT:
+            self.current = max(1, int(msg.param1))
+            if self.mode == "AUTO" and self.is_armed:
+                self._fly_auto()
+            self.mission_current()
+            return mavlink.MAV_RESULT_ACCEPTED
+        if cmd == mavlink.MAV_CMD_DO_CHANGE_SPEED:
+            if msg.param2 > 0:
+                self.speed_mps = float(msg.param2)
+            return mavlink.MAV_RESULT_ACCEPTED
+        if cmd in (mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,):
+            return mavlink.MAV_RESULT_ACCEPTED
+        if cmd == mavlink.MAV_CMD_GET_HOME_POSITION:
+            self.home_position()
+            return mavlink.MAV_RESULT_ACCEPTED
+        return mavlink.MAV_RESULT_UNSUPPORTED
+
+    # --- the clock ------------------------------------------------------------------------------
+    def tick(self) -> None:
+        """The pilot who takes over (test option), and the estimate's status once a second."""
+        at = self.options.pilot_at_s
+        if at is not None and not self.pilot_done and self.world.t_s >= at:
+            self.pilot_done = True
+            self.mode = "MANUAL"
+            self.vehicle.halt()
+            self.status("pilot: MANUAL (RC input)", severity=4)
+            self.heartbeat()
+        if self.world.t_s - self._last_status >= 1.0:
+            self._last_status = self.world.t_s
+            ready = self.ekf_ready()
+            self.conn.mav.ekf_status_report_send(0x33F if ready else 0, 0, 0, 0, 0, 0)
+            self.conn.mav.gps_raw_int_send(
+                self._boot_ms() * 1000, 6 if ready else 0, 0, 0, 0, 65535, 65535, 0, 65535, 10
+            )
+
+    def _fence_check(self) -> None:
+        pass  # ArduPilot's fence is its own parameters' business, not the mission's
+
+
+def serve_stub(
+    params: Params,
+    scenario: Scenario,
+    url: str,
+    options: StubOptions,
+    log: Callable[[str], None] = print,
+) -> SitlVehicle:
+    """The stub of the options' personality, ready to :meth:`~SitlVehicle.run`."""
+    cls = ArduPilotSitl if options.autopilot == "ardupilot" else SitlVehicle
+    return cls(params, scenario, url, options, log)

@@ -8,7 +8,9 @@ is the tracker's (one strategy per module: :mod:`zenomission.planning.seed` ...)
 
 A planner that hears no navigation for ``silence_s`` (2 s) logs it and holds its plan
 (sends nothing) until navigation returns, then resumes: the report's stuck-PAUSED
-incident came from position messages that had stopped.
+incident came from position messages that had stopped. A vehicle that stops flying the
+list by itself is re-planned from where it is. The lists reach the vehicle through a
+:class:`~zenomission.planning.command.Commander` (Zeno's mission manager, or ArduPilot).
 """
 
 from __future__ import annotations
@@ -26,15 +28,17 @@ from shapely.ops import unary_union
 
 from zenomission.geo import FastFrame, FloatArray
 from zenomission.mission import Waypoint
+from zenomission.nav import NavStatus
 from zenomission.params import Params
 from zenomission.patterns.clessidra import clessidra_rombo
 from zenomission.patterns.transects import sweep_lines
-from zenomission.planning.sequencer import Link, Sequencer
+from zenomission.perception.maps import Maps
+from zenomission.planning.command import Commander
 from zenomission.route import Router, into
-from zenomission.sim.mapping import Maps
-from zenomission.sim.vehicle import NavStatus
 
 PHASES = ("explore", "approach", "circumnavigate", "reverse", "return", "done")
+#: Phases whose lists are steered stretches, replaced before their end.
+STEERED = ("approach", "circumnavigate", "reverse")
 #: A patch gone round is remembered as the map's soglia cells grown by this much (m).
 KNOWN_PATCH_GROWTH_M = 6.0
 #: The safe return keeps this far (m) from every map cell at or above soglia.
@@ -124,7 +128,7 @@ class Planner:
         self,
         params: Params,
         tracker: Tracker,
-        link: Link,
+        commander: Commander,
         log: Callable[[float, str], None],
         silence_s: float = 2.0,
         replay: Sequence[Waypoint] | None = None,
@@ -133,7 +137,7 @@ class Planner:
         self.area = params.area
         self.fast = FastFrame(params.area.frame)
         self.tracker = tracker
-        self.link = link
+        self.commander = commander
         self._log = log
         self.silence_s = silence_s
         self.maps = Maps(params.area, params.radius_m)
@@ -141,9 +145,9 @@ class Planner:
         self.t_s = 0.0
         self.nav: NavStatus | None = None
         self.pos_local = (0.0, 0.0)
+        self._course_rad: float | None = None
         self.last_nav_t: float | None = None
         self.silent = False
-        self.sequencer = Sequencer(link, lambda text: self.event(text))
         self.exploration: tuple[Waypoint, ...] = ()
         self.outcome = Outcome()
         self.flying: Fly | None = None
@@ -160,15 +164,29 @@ class Planner:
         self.recent: deque[tuple[float, float, float, float]] = deque(maxlen=80)
         self.swept = False
         self.revisits = 0
+        #: Variance of the readings' noise (percent^2), estimated as they come.
+        self.noise_var = (100.0 * params.std_perc) ** 2
+        #: False while a link catches up on messages older than the newest it holds: the
+        #: maps and records take them in, but decisions wait for the newest position.
+        self.deciding = True
 
     # --- helpers for trackers --------------------------------------------------------
+    @property
+    def noise_pct(self) -> float:
+        """The readings' noise (standard deviation, percent of full scale), as measured."""
+        return math.sqrt(self.noise_var)
+
     def event(self, text: str) -> None:
         """Log an event at the current time."""
         self._log(self.t_s, text)
 
     @property
     def yaw_local_rad(self) -> float:
-        """Vehicle heading in the Local frame (rad from the a axis towards b)."""
+        """The direction the vehicle moves in, in the Local frame (rad from the a axis
+        towards b): its course over ground when it is known and the vehicle is moving
+        (above 0.1 m/s), else the last such course, else its yaw."""
+        if self._course_rad is not None:
+            return self._course_rad - self.area.frame.alpha_rad
         yaw = self.nav.yaw_rad if self.nav else 0.0
         return yaw - self.area.frame.alpha_rad
 
@@ -198,7 +216,7 @@ class Planner:
             self.outcome.circumnavigation_start_t_s = self.t_s
         self.set_phase(leg.phase, leg.note)
         self.flying = leg
-        self.sequencer.replace(self.waypoints(leg.points_local_m))
+        self.commander.replace(self.waypoints(leg.points_local_m), steer=leg.phase in STEERED)
 
     # --- inputs ------------------------------------------------------------------------
     def on_nav(self, nav: NavStatus) -> None:
@@ -210,6 +228,8 @@ class Planner:
             )
             self.silent = False
         self.nav = nav
+        if nav.course_rad is not None and nav.speed_mps > 0.1:
+            self._course_rad = nav.course_rad
         self.last_nav_t = nav.t_s
         n, e = nav.ned_m if nav.ned_m is not None else self.fast.ll2ned(nav.lat_deg, nav.lon_deg)
         self.pos_local = self.fast.ned2local(n, e)
@@ -220,11 +240,18 @@ class Planner:
         if self.nav is None:
             return
         self.maps.update(self.pos_local[0], self.pos_local[1], c_pct)
+        if self.recent:
+            # The readings' noise, from consecutive differences (the field barely changes
+            # in a tenth of a second): an exponential mean of their half-square.
+            d = c_pct - self.recent[-1][1]
+            self.noise_var = 0.995 * self.noise_var + 0.005 * min(0.5 * d * d, 400.0)
         self.recent.append((t_s, c_pct, self.pos_local[0], self.pos_local[1]))
+        if not self.deciding:
+            return
         if (
             self.phase == "explore"
             and not self.silent
-            and not self.sequencer.busy
+            and not self.commander.busy
             and self.exploration
             and not self.replay
             and self.t_s >= self.next_inspection_t
@@ -248,7 +275,7 @@ class Planner:
         elif (
             self.phase in ("approach", "circumnavigate", "reverse")
             and not self.silent
-            and not self.sequencer.busy
+            and not self.commander.busy
         ):
             step = self.tracker.update(self)
             if step is not None:
@@ -264,23 +291,48 @@ class Planner:
         ):
             self.silent = True
             self.event(f"link silence: no navigation for {self.silence_s:g} s, holding the plan")
-        if self.silent or self.nav is None or self.phase == "done":
+        if self.silent or self.nav is None or self.phase == "done" or not self.deciding:
             return
         if not self.exploration and self.replay:
             self.exploration = self.replay
-            self.sequencer.replace(self.exploration)
+            self.commander.replace(self.exploration)
             self.event(f"replaying a plan of {len(self.replay)} waypoints")
         if not self.exploration:
             start = self.fast.ned2ll(*self.fast.local2ned(*self.pos_local))
-            self.exploration = clessidra_rombo(
-                self.params, start, inset_m=self.tracker.exploration_inset_m
-            ).waypoints
-            self.sequencer.replace(self.exploration)
+            # A tracker that keeps off the border keeps the border clearance too.
+            inset = self.tracker.exploration_inset_m
+            if inset > 0:
+                inset = max(inset, self.params.border_clearance_m)
+            self.exploration = clessidra_rombo(self.params, start, inset_m=inset).waypoints
+            self.commander.replace(self.exploration)
             self.event(f"exploration: clessidra-rombo from {self.exploration[0].name}")
-        self.sequencer.step(t_s)
-        if self.sequencer.busy or self.link.state() != "COMPLETED":
+        self.commander.step(t_s)
+        if getattr(self.commander, "stalled", False):
+            self._resync()
+            return
+        if not self.commander.completed:
             return
         self._mission_completed()
+
+    def _resync(self) -> None:
+        """The vehicle stopped flying the list by itself: fly on from where it is."""
+        self.event(
+            f"the vehicle stopped flying the list ({self.commander.state_name()}): re-planning from where it is"
+        )
+        if self.phase == "explore":
+            self.resume_exploration()
+        elif self.phase == "return":
+            self.go_home()
+        elif self.phase in STEERED:
+            self._apply(self.tracker.next(self))
+
+    def time_up(self, why: str) -> None:
+        """The run's time is over: send the vehicle home now (unless it is on its way or
+        there), and log why."""
+        self.event(f"time limit: {why}")
+        self.outcome.notes.append(f"time limit: {why}")
+        if self.phase not in ("return", "done"):
+            self.go_home()
 
     def _mission_completed(self) -> None:
         if self.phase == "explore" and self.replay:
@@ -358,7 +410,7 @@ class Planner:
         every patch already gone round; points that cannot be reached that way are skipped
         (e.g. behind a patch that touches the border). Goes home if none is left."""
         if self.patches.is_empty:
-            self.sequencer.replace(self.waypoints(np.asarray(points_local_m, dtype=float)))
+            self.commander.replace(self.waypoints(np.asarray(points_local_m, dtype=float)))
             return
         free = self.area.inner(self.params.border_clearance_m)
         router = Router(free, self.patches, RETURN_MARGIN_M)
@@ -379,7 +431,7 @@ class Planner:
         if not routed:
             self.go_home()
             return
-        self.sequencer.replace(self.waypoints(routed))
+        self.commander.replace(self.waypoints(routed))
 
     def _route_start(self, clearance_m: float) -> tuple[FloatArray, list[tuple[float, float]]]:
         """Where a route inside the area shrunk by ``clearance_m`` begins, and the points to
@@ -474,7 +526,7 @@ class Planner:
         pts = self.safe_return() if self.tracker.return_mode == "safe" else self.perimeter_return()
         self.set_phase("return")
         self.flying = None
-        self.sequencer.replace(self.waypoints(pts))
+        self.commander.replace(self.waypoints(pts))
 
     def perimeter_return(self) -> list[tuple[float, float]]:
         """The seed's return: to the nearest vertex, then along the perimeter to WP0, then recovery."""

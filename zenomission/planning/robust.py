@@ -130,6 +130,30 @@ class RobustTracker:
     eps_pct_s: float = 1.0
     replan_s: float = 0.5
     lookahead_m: tuple[float, ...] = (1.5, 3.0)
+    #: A stretch's waypoints are this far apart (m), over at least this long (s) of travel.
+    spacing_m: float = 1.5
+    stretch_s: float = 10.0
+    max_stretch_m: float = 15.0
+    #: A drift-triggered replacement waits this many replacement costs (at least min_gap_s).
+    cost_factor: float = 6.0
+    min_gap_s: float = 1.0
+    #: The law and the stretch disagree when their turn rates differ by this (rad/s).
+    drift_fraction: float = 0.35
+    #: Going round, a stretch joins the predicted level from where the vehicle is over lead_m.
+    lead_m: float = 3.0
+    #: Gradient of the field across the level (percent per metre), estimated.
+    gradient_pct_m: float = 8.0
+    #: A replacement is due when the reading strays this fraction of the level from it,
+    #: or the heading strays this much (rad) from the contour.
+    level_band: float = 0.12
+    heading_band_rad: float = math.radians(15.0)
+    #: (points flown now, Local m, from where the vehicle was; turn rate; time sent; escape)
+    plan_pts: np.ndarray | None = None
+    plan_omega: float = 0.0
+    plan_t: float = -1e9
+    plan_escape: bool = False
+    plan_model: bool = False
+    omegas: list[float] = field(default_factory=list)
     escape_speed_fraction: float = 0.5
     escape_window_s: float = 4.0
     border_fraction: float = 0.5
@@ -147,7 +171,7 @@ class RobustTracker:
     travelled_m: float = 0.0
     last_yaw: float | None = None
     last_pos: tuple[float, float] | None = None
-    next_replan_t: float = 0.0
+    next_eval_t: float = 0.0
     low_since: float | None = None
     border_hits: int = 0
     border_at_m: float = 0.0
@@ -156,6 +180,11 @@ class RobustTracker:
     history: list[tuple[float, float]] = field(default_factory=list)
     #: (position, turned so far rad, travelled so far m) while circumnavigating.
     loop: list[tuple[tuple[float, float], float, float]] = field(default_factory=list)
+    #: (a m, b m, filtered reading percent, travelled m) at each evaluation, for the
+    #: local model of the field.
+    samples: list[tuple[float, float, float, float]] = field(default_factory=list)
+    #: The field model is fitted to the samples of the last model_m of track.
+    model_m: float = 12.0
 
     def _level(self, planner: Planner) -> float:
         fraction = (
@@ -164,7 +193,7 @@ class RobustTracker:
         return 100.0 * planner.params.soglia * fraction
 
     def _estimate(self, planner: Planner) -> tuple[float, float]:
-        window = max(self.window_s, 2.0 + 40.0 * planner.params.std_perc)
+        window = max(self.window_s, 2.0 + 0.4 * planner.noise_pct)
         recent = [r for r in planner.recent if r[0] >= planner.t_s - window]
         if not recent:
             return 0.0, 0.0
@@ -186,6 +215,11 @@ class RobustTracker:
         self.turning_back = False
         self.history = []
         self.loop = []
+        self.plan_pts = None
+        self.plan_t = -1e9
+        self.omegas = []
+        self.gradient_pct_m = 8.0
+        self.samples = []
 
     def detect(self, planner: Planner) -> Fly | None:
         """Start as soon as the readings of the last second average sogliaAvvicinamento."""
@@ -196,7 +230,8 @@ class RobustTracker:
         leg = self._leg(planner, "approach")
         return leg if isinstance(leg, Fly) else None
 
-    def _leg(self, planner: Planner, phase: str) -> Fly | Step:
+    def _law(self, planner: Planner) -> tuple[float, float, float]:
+        """The reading now, its rate (percent, percent/s) and the law's turn rate (rad/s)."""
         c, c_dot = self._estimate(planner)
         omega = sliding_turn_rate(
             c,
@@ -208,6 +243,26 @@ class RobustTracker:
             self.delta_pct,
             self.eps_pct_s,
         )
+        return c, c_dot, omega
+
+    def _stretch_m(self, planner: Planner) -> tuple[float, ...]:
+        """Distances (m) of a stretch's waypoints: long enough for the link's cost."""
+        speed = planner.params.speed_mps
+        length = speed * max(self.stretch_s, 2 * self._gap_s(planner))
+        length = max(2 * self.spacing_m, min(self.max_stretch_m, length))
+        length += planner.commander.lead_m(speed)
+        n = max(2, round(length / self.spacing_m))
+        return tuple(self.spacing_m * (k + 1) for k in range(n))
+
+    def _gap_s(self, planner: Planner) -> float:
+        """Seconds (s) a drift-triggered replacement waits after the last one."""
+        return max(self.min_gap_s, self.cost_factor * planner.commander.replace_cost_s())
+
+    def _leg(
+        self, planner: Planner, phase: str, law: tuple[float, float, float] | None = None
+    ) -> Fly | Step:
+        law = law if law is not None else self._law(planner)
+        c, _, omega = law
         speed = planner.params.speed_mps
         a, b = planner.pos_local
         # Following the contour, the vehicle may use half the border clearance: a patch
@@ -220,13 +275,35 @@ class RobustTracker:
             if down is not None:
                 pts = [(a + d * down[0], b + d * down[1]) for d in self.lookahead_m]
                 if all(inner.covers(Point(p)) for p in pts):
-                    self.next_replan_t = planner.t_s + self.replan_s
-                    return Fly(tuple(pts), phase)
-        if omega * self.direction <= -self.omega_max_rps * 0.999:
-            # Turning away as hard as the law allows: waypoints on an arc twice as tight,
-            # so that the vehicle slows down while it turns and goes less deep.
+                    return self._planned(planner, pts, 0.0, True, phase)
+        escape = omega * self.direction <= -self.omega_max_rps * 0.999
+        heading = planner.yaw_local_rad
+        if self.start is not None and self.squeezing_at is None:
+            # Going round: the predicted contour, a stretch long enough for the link.
+            escape = False
+            distances = self._stretch_m(planner)
+            predicted = self._predicted_contour(planner, distances)
+            if predicted is not None:
+                pts = predicted
+                keep = next((k for k, q in enumerate(pts) if not inner.covers(Point(q))), len(pts))
+                if keep == 0:
+                    return self._border(planner, pts)
+                self.plan_model = True
+                return self._planned(planner, pts[:keep], 0.0, False, phase)
+            # No model yet (or none that holds here): the law's short legs.
+            self.plan_model = False
+            distances = self.lookahead_m
+            escape = omega * self.direction <= -self.omega_max_rps * 0.999
+            if escape:
+                speed *= self.escape_speed_fraction
+        elif escape:
+            # Turning away as hard as the law allows: a short stretch on an arc twice as
+            # tight, so that the vehicle slows down while it turns and goes less deep.
             speed *= self.escape_speed_fraction
-        pts = arc_points(a, b, planner.yaw_local_rad, omega, speed, self.lookahead_m)
+            distances = self.lookahead_m
+        else:
+            distances = self.lookahead_m
+        pts = arc_points(a, b, heading, omega, speed, distances)
         # The border is reached when the nearest lookahead point leaves the area (shrunk);
         # farther ones extrapolate the turn of the moment and would stop the arc early.
         keep = next((k for k, p in enumerate(pts) if not inner.covers(Point(p))), len(pts))
@@ -235,8 +312,175 @@ class RobustTracker:
         pts = pts[:keep]
         if self.squeezing_at is not None and self.travelled_m - self.squeezing_at > self.squeeze_m:
             self.squeezing_at = None  # past the gap: back to the usual level
-        self.next_replan_t = planner.t_s + self.replan_s
-        return Fly(tuple(pts), phase)
+        return self._planned(planner, pts, omega, escape, phase)
+
+    def _field_model(self, planner: Planner) -> tuple[np.ndarray, float, float] | None:
+        """A local model of the field: log c as a quadratic in Local (a, b), fitted to the
+        filtered readings of the last ``model_m`` of track (recent ones weigh more), as
+        (coefficients of 1, x, y, x^2, xy, y^2 in metres about the origin returned, a0, b0).
+        A Gaussian blob's log is exactly quadratic, so its level sets (ellipses) are
+        predicted whole from a part; any other patch is predicted locally. None when the
+        samples do not pin it down or it does not explain them."""
+        if len(self.samples) < 12:
+            return None
+        run_now = self.samples[-1][3]
+        pts = np.asarray(
+            [q for q in self.samples if run_now - q[3] <= self.model_m and q[2] >= 5.0]
+        )
+        if len(pts) < 12 or run_now - pts[0, 3] < 3.0:
+            return None
+        a0, b0 = float(pts[-1, 0]), float(pts[-1, 1])
+        x, y = pts[:, 0] - a0, pts[:, 1] - b0
+        z = np.log(pts[:, 2])
+        design = np.column_stack([np.ones_like(x), x, y, x * x, x * y, y * y])
+        weight = np.exp(-(run_now - pts[:, 3]) / (0.5 * self.model_m))
+        wd = design * weight[:, None]
+        ridge = np.diag([0.0, 0.0, 0.0, 1e-3, 1e-3, 1e-3]) * weight.sum()
+        try:
+            coef = np.linalg.solve(design.T @ wd + ridge, wd.T @ z)
+        except np.linalg.LinAlgError:
+            return None
+        recent = pts[:, 3] >= run_now - 2.0
+        resid = z[recent] - design[recent] @ coef
+        if not len(resid) or float(np.sqrt(np.mean(resid * resid))) > 0.06:
+            return None
+        return coef, a0, b0
+
+    def _predicted_contour(
+        self, planner: Planner, distances: tuple[float, ...]
+    ) -> list[tuple[float, float]] | None:
+        """Points at ``distances`` (m) along the predicted level ahead of the vehicle (the
+        patch on the side ``direction`` says), joining it from where the vehicle is over
+        ``lead_m``: marched along the field model's level set. None without a usable model."""
+        model = self._field_model(planner)
+        if model is None:
+            return None
+        coef, a0, b0 = model
+        k, u, v, qa, qb, qc = coef
+
+        def value(x: float, y: float) -> float:
+            return k + u * x + v * y + qa * x * x + qb * x * y + qc * y * y
+
+        def grad(x: float, y: float) -> tuple[float, float]:
+            return u + 2 * qa * x + qb * y, v + qb * x + 2 * qc * y
+
+        target = math.log(self._level(planner))
+        x, y = planner.pos_local[0] - a0, planner.pos_local[1] - b0
+        start = value(x, y)
+        gx, gy = grad(x, y)
+        if math.hypot(gx, gy) < 0.01:  # under 1 % per metre: no contour to follow here
+            return None
+        step = 0.5
+        out: list[tuple[float, float]] = []
+        wanted = iter(distances)
+        next_d: float | None = next(wanted)
+        travelled = 0.0
+        while True:
+            gx, gy = grad(x, y)
+            norm = math.hypot(gx, gy)
+            if norm < 1e-3:
+                return None
+            # Patch on the right (direction +1): the heading is the gradient turned left.
+            x += step * self.direction * gy / norm
+            y -= step * self.direction * gx / norm
+            travelled += step
+            goal = start + (target - start) * min(1.0, travelled / self.lead_m)
+            for _ in range(3):  # back onto the level set (Newton along the gradient)
+                gx, gy = grad(x, y)
+                g2 = gx * gx + gy * gy
+                if g2 < 1e-8:
+                    return None
+                dz = (goal - value(x, y)) / g2
+                if abs(dz) * math.sqrt(g2) > 1.5:
+                    return None  # the model's level is not near: it does not hold here
+                x += dz * gx
+                y += dz * gy
+            if next_d is not None and travelled + 1e-9 >= next_d:
+                out.append((x + a0, y + b0))
+                next_d = next(wanted, None)
+                if next_d is None:
+                    break
+        return out if len(out) >= 2 else None
+
+    def _learn_gradient(self, planner: Planner) -> None:
+        """The field's gradient across the level (percent per metre), from the readings of
+        the approach: their rise against the distance flown (a lower bound of the
+        gradient's size), kept within 2..40."""
+        pts = [r for r in planner.recent if r[0] >= planner.t_s - 8.0]
+        if len(pts) < 10:
+            return
+        arr = np.asarray(pts)
+        run = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(arr[:, 2:4], axis=0).T))])
+        if run[-1] < 1.0:
+            return
+        slope = float(np.polyfit(run, arr[:, 1], 1)[0])
+        self.gradient_pct_m = max(2.0, min(40.0, abs(slope)))
+
+    def _planned(
+        self,
+        planner: Planner,
+        pts: list[tuple[float, float]],
+        omega: float,
+        escape: bool,
+        phase: str,
+        note: str = "",
+    ) -> Fly:
+        """Remember the stretch about to be flown (to tell when it runs out, or the law
+        disagrees with it) and return it."""
+        self.plan_pts = np.array([planner.pos_local, *pts], dtype=float)
+        self.plan_omega = omega
+        self.plan_t = planner.t_s
+        self.plan_escape = escape
+        return Fly(tuple(pts), phase, note)
+
+    def _remaining_m(self, pos: tuple[float, float]) -> float:
+        """Length (m) of the stretch left from the point nearest ``pos``."""
+        pts = self.plan_pts
+        if pts is None or len(pts) < 2:
+            return 0.0
+        a, b = pts[:-1], pts[1:]
+        d = b - a
+        seg = np.hypot(d[:, 0], d[:, 1])
+        rel = np.asarray(pos) - a
+        u = np.clip((rel * d).sum(axis=1) / np.maximum(seg * seg, 1e-12), 0.0, 1.0)
+        off = np.hypot(*(rel - u[:, None] * d).T)
+        k = int(np.argmin(off))
+        return float((1 - u[k]) * seg[k] + seg[k + 1 :].sum())
+
+    def _replace_due(self, planner: Planner, law: tuple[float, float, float]) -> bool:
+        """True if the stretch flown should be replaced now: it runs out, the vehicle is in
+        the patch or heading for it, or (not sooner than the link's cost allows) the
+        readings have strayed from the level."""
+        if self.plan_pts is None:
+            return True
+        c, c_dot, omega = law
+        since = planner.t_s - self.plan_t
+        soglia = 100.0 * planner.params.soglia
+        level = self._level(planner)
+        if c >= soglia:
+            return since >= 1.0
+        cost = planner.commander.replace_cost_s()
+        speed = planner.params.speed_mps
+        reserve = max(1.0, speed * (cost + 1.0)) + planner.commander.lead_m(speed)
+        if self._remaining_m(planner.pos_local) < reserve:
+            return True
+        if self.start is None or self.squeezing_at is not None or not self.plan_model:
+            # Approaching, squeezing, or no model yet: the law's short legs, replaced when it turns away
+            # or disagrees with the leg.
+            escape = omega * self.direction <= -self.omega_max_rps * 0.999
+            if escape and not self.plan_escape:
+                return since >= 1.0
+            recent = self.omegas[-3:]
+            drift = abs(sum(recent) / len(recent) - self.plan_omega) if recent else 0.0
+            return drift > self.drift_fraction * self.omega_max_rps and since >= self._gap_s(
+                planner
+            )
+        if c > level + 0.5 * (soglia - level) and since >= 1.0:
+            return True  # halfway from the level to soglia: turn away now
+        strayed = abs(c - level) > self.level_band * level or abs(
+            c_dot
+        ) > speed * self.gradient_pct_m * math.sin(self.heading_band_rad)
+        return strayed and since >= self._gap_s(planner)
 
     def _downhill(self, planner: Planner) -> tuple[float, float] | None:
         """Unit Local vector (a, b) down the plane fitted to the last ``escape_window_s`` of
@@ -268,8 +512,7 @@ class RobustTracker:
                 near = [into(inner, np.asarray(p)) for p in ahead]
                 pts = [(float(q[0]), float(q[1])) for q in near]
                 pts = [p for p in pts if math.dist(p, planner.pos_local) > 0.5] or pts[-1:]
-                self.next_replan_t = planner.t_s + self.replan_s
-                return Fly(tuple(pts), "circumnavigate")
+                return self._planned(planner, pts, 0.0, False, "circumnavigate")
         if self.border_hits >= 1 and self.travelled_m - self.border_at_m > 5.0:
             # The arc is covered; back off the border along the track before finishing, so
             # that whatever comes next does not start with a turn towards the border.
@@ -310,13 +553,16 @@ class RobustTracker:
             ]
         self.turning_back = True
         if self.border_hits == 2:
-            return Fly(tuple(back[:2]), "reverse", "arc covered: backing off the border")
-        return Fly(tuple(back), "reverse", "turn back at the border")
+            return self._planned(
+                planner, back[:2], 0.0, False, "reverse", "arc covered: backing off the border"
+            )
+        return self._planned(planner, back, 0.0, False, "reverse", "turn back at the border")
 
     def update(self, planner: Planner) -> Step | None:
         """After each reading: book-keeping, termination checks, re-planning when due."""
-        if planner.t_s < self.next_replan_t or self.turning_back:
+        if planner.t_s < self.next_eval_t or self.turning_back:
             return None
+        self.next_eval_t = planner.t_s + self.replan_s
         pos = planner.pos_local
         yaw = planner.yaw_local_rad
         if self.last_yaw is not None and self.last_pos is not None:
@@ -326,8 +572,12 @@ class RobustTracker:
         self.history.append(pos)
         c, _ = self._estimate(planner)
         level = self._level(planner)
+        self.samples.append((pos[0], pos[1], c, self.travelled_m))
+        if len(self.samples) > 400:
+            del self.samples[:100]
         if self.start is None:
             if abs(c - level) < 0.15 * level:
+                self._learn_gradient(planner)
                 self.start, self.start_t = pos, planner.t_s
                 self.turned_rad = 0.0
                 self.travelled_m = 0.0
@@ -349,7 +599,11 @@ class RobustTracker:
                 return Lost(f"readings below {0.5 * level:.0f} % for {self.lost_s:.0f} s")
         else:
             self.low_since = None
-        return self._leg(planner, "circumnavigate" if self.start is not None else "approach")
+        law = self._law(planner)
+        self.omegas = [*self.omegas[-3:], law[2]]
+        if not self._replace_due(planner, law):
+            return None
+        return self._leg(planner, "circumnavigate" if self.start is not None else "approach", law)
 
     def _loop_closed(self, pos: tuple[float, float]) -> bool:
         """True if ``pos`` is back within close_m of the track flown at least a full turn

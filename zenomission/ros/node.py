@@ -26,18 +26,19 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from zenomission.errors import ZenoError
+from zenomission.errors import ZenoError, interruption
 from zenomission.link.session import Session
 from zenomission.mission import Waypoint
+from zenomission.nav import NavStatus
 from zenomission.params import Params
 from zenomission.planning.planner import Tracker
+from zenomission.planning.sequencer import Sequencer
+from zenomission.record import LogWriter, RunResult
 from zenomission.ros import topics
 from zenomission.ros.bag import Recorder
 from zenomission.ros.env import start_node
 from zenomission.ros.messages import marta_msgs
-from zenomission.sim.run import RunResult
 from zenomission.sim.scenario import Scenario
-from zenomission.sim.vehicle import NavStatus
 
 LINK_LOSS_S = 3.0
 #: Own maps and /posWay are published at this period (s of wall time).
@@ -95,9 +96,11 @@ def run_node(
     say: Callable[[str], None] = print,
     stop: Callable[[], bool] = lambda: False,
     force: bool = False,
+    writer: LogWriter | None = None,
 ) -> RunResult:
-    """Run the planner node until the mission is done or ``max_time_s`` seconds of vehicle
-    time have passed; returns the run (records as simulate's).
+    """Run the planner node until the mission is done, or ``max_time_s`` seconds of mission
+    time (wall time while the vehicle is silent) have passed and the vehicle was sent home;
+    returns the run (records as simulate's, written as the run goes with ``writer``).
 
     Raises :class:`~zenomission.ros.env.RosUnavailable` if ROS is missing or no master
     answers at ``master_uri`` (default $ROS_MASTER_URI), and
@@ -110,18 +113,18 @@ def run_node(
             f"dimensioni_celle {list(params.area.cell_m)}: nav_msgs/OccupancyGrid needs square cells"
         )
     uri = start_node("zenomission_planner", master_uri)
-    node = _PlannerNode(params, tracker, scenario, say)
+    node = _PlannerNode(params, tracker, scenario, say, writer)
     try:
         node.wait_for_vehicle(connect_timeout_s)
         if bag_path:
             node.recorder = Recorder(bag_path, force)
         say(f"ros: node zenomission_planner on {uri}: vehicle heard")
         node.run(max_time_s, stop)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        node.session.result.interrupted = interruption(exc)
         node.session.log(node.planner.t_s, "interrupted by the operator: pausing the vehicle")
         say("ros: interrupted: pausing the vehicle")
         node.link.pause()
-        node.session.result.interrupted = True
     finally:
         node.close()
     return node.session.finish(max_time_s)
@@ -136,6 +139,7 @@ class _PlannerNode:
         tracker: Tracker,
         scenario: Scenario | None,
         say: Callable[[str], None],
+        writer: LogWriter | None = None,
     ) -> None:
         import rospy
         from nav_msgs.msg import OccupancyGrid
@@ -172,16 +176,19 @@ class _PlannerNode:
         self.session = Session(
             params,
             tracker,
-            lambda log: RosLink(self.publish, lambda w: topics.waypoint_list(mm, w), Empty),
+            lambda log: Sequencer(
+                RosLink(self.publish, lambda w: topics.waypoint_list(mm, w), Empty), log
+            ),
             scenario,
             name="ros",
+            writer=writer,
         )
-        link = self.session.link
-        assert isinstance(link, RosLink)
-        self.link = link
+        commander = self.session.commander
+        assert isinstance(commander, Sequencer) and isinstance(commander.link, RosLink)
+        self.link = commander.link
         self.planner = self.session.planner
-        self.t0_s: float | None = None
-        self.t_s = 0.0
+        #: The vehicle's clock (s) at the last navigation message.
+        self.stamp_s = 0.0
         self.last_nav = time.monotonic()
         self.external_maps = False
         self.grids: dict[str, Any] = {}
@@ -216,17 +223,35 @@ class _PlannerNode:
         )
 
     def run(self, max_time_s: float, stop: Callable[[], bool]) -> None:
-        """Handle what arrives, in order, until done, ``max_time_s`` (s of vehicle time) or ``stop()``."""
+        """Handle what arrives, in order, until done, ``max_time_s`` (s of mission time: the
+        vehicle is then sent home), the commander gives up, or ``stop()``."""
         next_publish = 0.0
-        while self.planner.phase != "done" and self.t_s < max_time_s and not stop():
+        session = self.session
+        while self.planner.phase != "done" and not stop():
             try:
                 item = self.inbox.get(timeout=0.05)
             except queue.Empty:
                 pass
             else:
-                self.handle(*item)
-                while not self.inbox.empty():
-                    self.handle(*self.inbox.get_nowait())
+                while True:
+                    # Decide on the newest position only: older ones queued are recorded.
+                    self.planner.deciding = self.inbox.empty()
+                    self.handle(*item)
+                    if self.inbox.empty():
+                        break
+                    item = self.inbox.get_nowait()
+                self.planner.deciding = True
+            session.flush()
+            if session.commander.failure is not None:
+                session.result.stopped = session.commander.failure
+                self.say(f"ros: {session.commander.failure}")
+                return
+            if session.elapsed_s() >= max_time_s:
+                silent = " (the vehicle is silent)" if session.link_lost else ""
+                session.send_home(
+                    f"--max-time {max_time_s:g} s reached{silent}", lambda t: self.say(f"ros: {t}")
+                )
+                return
             self.session.watch_link(
                 time.monotonic() - self.last_nav,
                 LINK_LOSS_S,
@@ -246,24 +271,25 @@ class _PlannerNode:
             self.link.status = str(message.data).strip().upper()
         elif topic == topics.NAV_STATUS:
             self.last_nav = heard
-            stamp = message.header.stamp.to_sec()
-            self.t0_s = stamp if self.t0_s is None else self.t0_s
-            self.t_s = stamp - self.t0_s
+            self.stamp_s = message.header.stamp.to_sec()
+            vn, ve = message.ned_speed.x, message.ned_speed.y
+            speed = math.hypot(vn, ve)
             nav = NavStatus(
-                self.t_s,
+                self.stamp_s,
                 message.position.latitude,
                 message.position.longitude,
                 message.position.depth,
                 message.orientation.yaw,
-                math.hypot(message.ned_speed.x, message.ned_speed.y),
+                speed,
                 self.link.status,
                 0,  # NavStatus does not say which waypoint is current
+                course_rad=math.atan2(ve, vn) if speed > 0 else None,
             )
             reading = self.session.on_nav(nav)
             if reading is not None:  # the virtual sensor's, published as the sensing team did
                 self.publish(topics.READING, self.float_kind(reading))
         elif topic == topics.READING:
-            self.session.on_reading(self.t_s, float(message.data))
+            self.session.on_reading(self.stamp_s, float(message.data))
         elif topic in topics.MAPS.values():
             self._map(topic, message)
 

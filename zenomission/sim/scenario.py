@@ -14,6 +14,7 @@ Format (``templates/scenarios/*.yaml``)::
     sensor: {std_perc: 0.0026, frequency: 10}   # optional overrides
     faults:                     # optional
       nav_silence: [[300, 5]]   # [start s, duration s]: no navigation messages
+    link: {rtt_s: 0.2, loss: 0.0}   # optional: the mission manager's link (defaults shown)
 """
 
 from __future__ import annotations
@@ -35,8 +36,9 @@ from zenomission.schema import (
     read_latlon,
     read_mapping,
 )
+from zenomission.sim.link import LinkModel
 
-KNOWN = ("name", "start", "seed", "patches", "drift", "sensor", "faults")
+KNOWN = ("name", "start", "seed", "patches", "drift", "sensor", "faults", "link")
 
 
 @dataclass(frozen=True)
@@ -62,6 +64,7 @@ class Scenario:
     std_perc: float | None = None
     frequency_hz: float | None = None
     nav_silence: tuple[tuple[float, float], ...] = field(default=())
+    link: LinkModel = field(default_factory=LinkModel)
 
 
 def _number_in(
@@ -283,8 +286,9 @@ def load_scenario(path: str | Path) -> tuple[Scenario | None, tuple[Problem, ...
                         )
                     elif None not in vals:
                         silence.append((float(vals[0]), float(vals[1])))  # type: ignore[arg-type]
+    link = _link(rd, raw.get("link")) if "link" in raw else LinkModel()
     errors = [p for p in out.problems if p.severity == "error"]
-    if errors or name is None or seed is None or drift is None:
+    if errors or name is None or seed is None or drift is None or link is None:
         return None, tuple(out.problems)
     scen = Scenario(
         source=file,
@@ -296,8 +300,34 @@ def load_scenario(path: str | Path) -> tuple[Scenario | None, tuple[Problem, ...
         std_perc=std,
         frequency_hz=freq,
         nav_silence=tuple(silence),
+        link=link,
     )
     return scen, tuple(out.problems)
+
+
+def _link(rd: Reader, value: Any) -> LinkModel | None:
+    """``link: {rtt_s, loss}``: the mission manager's link; None (and an error) if bad."""
+    key = "link"
+    if not isinstance(value, dict):
+        rd.out.error(rd.line(key), key, f"is {describe(value)}", "{rtt_s: 0.2, loss: 0.0}")
+        return None
+    for k in sorted(set(map(str, value)) - {"rtt_s", "loss"}):
+        rd.out.warn(rd.line(key), key, f"unknown key {k!r}, ignored", "rtt_s, loss")
+    rtt = _number_in(
+        rd, key, value.get("rtt_s", 0.2), "rtt_s", "a round trip in seconds, 0..60", lo=0.0
+    )
+    loss = _number_in(
+        rd, key, value.get("loss", 0.0), "loss", "a probability, 0 <= loss < 1", lo=0.0
+    )
+    if rtt is not None and rtt > 60:
+        rd.out.error(rd.line(key), key, f"rtt_s is {rtt:g}", "a round trip in seconds, 0..60")
+        rtt = None
+    if loss is not None and loss >= 1:
+        rd.out.error(rd.line(key), key, f"loss is {loss:g}", "a probability, 0 <= loss < 1")
+        loss = None
+    if rtt is None or loss is None:
+        return None
+    return LinkModel(rtt, loss)
 
 
 def require_scenario(path: str | Path) -> tuple[Scenario, tuple[Problem, ...]]:

@@ -20,7 +20,7 @@ import shapely
 from shapely.geometry import MultiLineString, Polygon
 
 from zenomission.geo import FloatArray
-from zenomission.sim.run import RunResult
+from zenomission.record import RunResult
 
 SAMPLE_STEP_M = 0.25
 
@@ -90,6 +90,15 @@ def score(result: RunResult) -> dict[str, Any]:
         out["final_distance_to_recovery_m"] = round(
             math.hypot(path[-1][0] - float(rec[1]), path[-1][1] - float(rec[0])), 2
         )
+    if result.field_ is None:  # no simulated world: nothing true to score against
+        out.update(
+            contour_length_m=None,
+            contour_coverage=None,
+            mean_distance_m=None,
+            p95_distance_m=None,
+            max_intrusion_m=None,
+        )
+        return out
     lines = true_contours(result, level, t_mid)
     clipped = shapely.intersection(MultiLineString(lines), poly) if lines else None
     length = float(clipped.length) if clipped is not None else 0.0
@@ -150,7 +159,7 @@ def max_intrusion(result: RunResult, level_pct: float, bin_s: float = 30.0) -> f
 
 def summary(result: RunResult) -> dict[str, Any]:
     """The run's summary: phases, path, detection, circumnavigation, and its score."""
-    period = (result.t[1] - result.t[0]) if len(result.t) > 1 else 0.0
+    period = float(np.median(np.diff(result.t))) if len(result.t) > 1 else 0.0
     phases = Counter(result.phase)
     path = path_en(result)
     length = float(np.hypot(*np.diff(path, axis=0).T).sum()) if len(path) > 1 else 0.0
@@ -178,6 +187,40 @@ def summary(result: RunResult) -> dict[str, Any]:
         "finished": bool(outcome and outcome.finished),
         "notes": list(outcome.notes) if outcome else [],
         "events": len(result.event_list),
+        "stopped": result.stopped,
         "score": score(result),
     }
+    if result.planner is not None:
+        doc["commands"] = command_figures(result)
     return doc
+
+
+#: Record states in which the vehicle is not flying a list (Zeno's mission manager), or
+#: holds (ArduPilot).
+STANDING_STATES = ("IDLE", "READY", "PAUSED", "HOLD", "POSHOLD")
+
+
+def command_figures(result: RunResult) -> dict[str, Any]:
+    """What the commands cost: uploads (all, and steered stretches while going round a
+    patch), the circumnavigation time per upload, and the fraction of the mission (from
+    the first record flying a list) the vehicle stood (states in STANDING_STATES)."""
+    assert result.planner is not None
+    stats = result.planner.commander.stats
+    steered = sum(1 for _, steer in stats.upload_times if steer)
+    tracking = sum(1 for p in result.phase if p in ("approach", "circumnavigate", "reverse"))
+    period = (result.t[-1] - result.t[0]) / (len(result.t) - 1) if len(result.t) > 1 else 0.0
+    tracking_s = tracking * period
+    states = result.state
+    first = next((k for k, s in enumerate(states) if s not in STANDING_STATES), len(states))
+    standing = sum(1 for s in states[first:] if s in STANDING_STATES)
+    flown = len(states) - first
+    latencies = [b - a for a, b in stats.replacements]
+    return {
+        "uploads": stats.uploads,
+        "uploads_circumnavigating": steered,
+        "tracking_s": round(tracking_s, 1),
+        "tracking_s_per_upload": round(tracking_s / steered, 2) if steered else None,
+        "standstill_fraction": round(standing / flown, 4) if flown else 0.0,
+        "replace_latency_s_median": round(float(np.median(latencies)), 2) if latencies else None,
+        "refusals": sum(1 for _, text in result.event_list if text.startswith("refused")),
+    }

@@ -23,7 +23,6 @@ import enum
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
 
 from zenomission.errors import ZenoError
 from zenomission.mission import Waypoint
@@ -66,26 +65,6 @@ class VehicleModel:
     max_accel_mps2: float = 0.25
     accept_radius_m: float = 1.0
     vertical_speed_mps: float = 0.2
-
-
-class NavStatus(NamedTuple):
-    """What the vehicle reports at 10 Hz: time (s), lat, lon (deg), depth (m), yaw (rad from
-    north, as the report's NavStatus), speed (m/s), and the mission manager's state.
-
-    A NamedTuple rather than a frozen dataclass: one is built per navigation message.
-    """
-
-    t_s: float
-    lat_deg: float
-    lon_deg: float
-    depth_m: float
-    yaw_rad: float
-    speed_mps: float
-    state: str
-    wp_index: int
-    #: NED north, east (m) at the work area's origin, when the sender knows them (the
-    #: in-process stub does; a MAVLink vehicle does not): saves a conversion per message.
-    ned_m: tuple[float, float] | None = None
 
 
 def wrap_pi(angle_rad: float) -> float:
@@ -152,6 +131,29 @@ class Vehicle:
         self._go("delete")
         self.mission = []
         self.index = 0
+
+    # --- an autopilot's own control (the ArduPilot stub), besides the mission manager ---
+    def steer(self, waypoints: Sequence[Waypoint], index: int = 0) -> None:
+        """Fly ``waypoints`` from ``index`` on, whatever the manager's state (an autopilot in
+        AUTO or GUIDED); the vehicle holds at the last one (state COMPLETED)."""
+        self.mission = [(*self.to_ned(w.lat_deg, w.lon_deg), w) for w in waypoints]
+        self.index = index
+        old, self.state = (
+            self.state,
+            State.RUNNING if index < len(self.mission) else State.COMPLETED,
+        )
+        self.state_name = self.state.value
+        if self.on_state and old is not self.state:
+            self.on_state(old, self.state)
+
+    def halt(self) -> None:
+        """Stop flying (an autopilot's hold or manual mode): slow down and stand."""
+        self.mission = []
+        self.index = 0
+        old, self.state = self.state, State.COMPLETED
+        self.state_name = self.state.value
+        if self.on_state and old is not self.state:
+            self.on_state(old, self.state)
 
     # --- motion ---------------------------------------------------------------------
     def advance(self, dt_s: float) -> None:

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from zenomission.params import Params
-from zenomission.sim.mapping import Maps
+from zenomission.perception.maps import Maps
 
 
 def _centres(maps: Maps) -> tuple[np.ndarray, np.ndarray]:

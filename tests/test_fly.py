@@ -1,0 +1,252 @@
+"""``fly`` over real links, against the MAVLink stub: at 50x, over a slow lossy radio, with a
+vehicle that booted long ago, one that refuses everything, one that goes silent, a pilot
+who takes over, SIGTERM, and the ArduPilot personality. Whole missions fly the small
+area (34 m x 26 m) so that each takes seconds. Every process is stopped here, on
+127.0.0.1 only."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import (
+    ROOT,
+    SMALL,
+    SMALL_ROUND,
+    _user_env,
+    free_port,
+    run_cli,
+    sitl,
+    wait_until,
+)
+from zenomission.record import read_log
+
+
+def fly(
+    port: int, tmp: Path, *extra: str, timeout_s: float = 240
+) -> subprocess.CompletedProcess[str]:
+    """``zenomission fly`` on the small area against the stub on ``port``."""
+    return run_cli(
+        "fly",
+        SMALL,
+        "--connect",
+        f"udpout:127.0.0.1:{port}",
+        "--log",
+        str(tmp / "fly.jsonl"),
+        "--summary",
+        str(tmp / "fly.json"),
+        "--scenario",
+        SMALL_ROUND,
+        "--connect-timeout",
+        "20",
+        *extra,
+        timeout_s=timeout_s,
+    )
+
+
+def fly_in_background(port: int, tmp: Path, *extra: str) -> subprocess.Popen[str]:
+    """``fly`` as a process of its own (the caller signals it)."""
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "zenomission",
+            "fly",
+            SMALL,
+            "--connect",
+            f"udpout:127.0.0.1:{port}",
+            "--log",
+            str(tmp / "fly.jsonl"),
+            "--scenario",
+            SMALL_ROUND,
+            *extra,
+        ],
+        cwd=ROOT,
+        env=_user_env(None),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def simulated(tmp: Path, *extra: str) -> dict:
+    """The summary of ``simulate`` on the small area's round patch."""
+    summ = tmp / "sim.json"
+    proc = run_cli(
+        "simulate",
+        SMALL,
+        "--scenario",
+        SMALL_ROUND,
+        "--log",
+        str(tmp / "sim.jsonl"),
+        "--summary",
+        str(summ),
+        *extra,
+    )
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(summ.read_text())
+
+
+def summary_of(tmp: Path) -> dict:
+    return json.loads((tmp / "fly.json").read_text())
+
+
+def records_in(part: Path) -> int:
+    return len(part.read_text().splitlines()) if part.exists() else 0
+
+
+def test_fly_at_50x_flies_the_mission_simulate_predicts(tmp_path: Path) -> None:
+    port = free_port()
+    with sitl(port, speedup="50", params=SMALL, scenario=SMALL_ROUND):
+        proc = fly(port, tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    got, want = summary_of(tmp_path), simulated(tmp_path)
+    assert got["circumnavigation"]["completed"] and got["score"]["max_intrusion_m"] <= 1.0
+    assert got["score"]["final_distance_to_recovery_m"] <= 2.0
+    assert got["duration_s"] <= 1.15 * want["duration_s"]
+    # The stretches are long: no stop-and-go round the patch.
+    assert got["commands"]["tracking_s_per_upload"] >= 4.0
+    assert not (tmp_path / "fly.jsonl.part").exists()
+
+
+def test_fly_over_a_slow_lossy_radio_link(tmp_path: Path) -> None:
+    """0.5 s each way and 10 % of the messages lost in each direction."""
+    port = free_port()
+    with sitl(
+        port, "--latency", "0.5", "--loss", "0.1", speedup="10", params=SMALL, scenario=SMALL_ROUND
+    ):
+        proc = fly(port, tmp_path, timeout_s=300)
+    assert proc.returncode == 0, proc.stderr
+    got = summary_of(tmp_path)
+    assert got["circumnavigation"]["completed"]
+    assert got["score"]["max_intrusion_m"] <= 1.0
+    assert got["score"]["final_distance_to_recovery_m"] <= 2.0
+    log = (tmp_path / "fly.jsonl").read_text()
+    assert "uplink:" in log and "bytes in minute 1" in log
+
+
+def test_mission_time_is_not_the_boot_clock_and_the_time_limit_sends_it_home(
+    tmp_path: Path,
+) -> None:
+    port = free_port()
+    with sitl(port, "--boot-s", "10800", speedup="20", params=SMALL, scenario=SMALL_ROUND):
+        proc = fly(port, tmp_path, "--max-time", "60")
+    # A vehicle that booted 3 h ago starts its mission at t = 0, and the limit ends it.
+    assert proc.returncode == 1, proc.stderr
+    assert "--max-time 60 s reached" in proc.stderr
+    recs = read_log(tmp_path / "fly.jsonl")
+    assert recs[0]["t"] < 1.0 and 55.0 <= recs[-1]["t"] <= 70.0
+    events = [r["event"] for r in recs if "event" in r]
+    limit = next(k for k, e in enumerate(events) if "time limit" in e)
+    assert any("upload" in e for e in events[limit:]), "the return was not sent"
+    assert summary_of(tmp_path)["stopped"].startswith("--max-time 60 s reached")
+
+
+def test_a_vehicle_that_refuses_everything_is_given_up_within_a_minute(tmp_path: Path) -> None:
+    port = free_port()
+    start = time.monotonic()
+    with sitl(port, "--refuse-all", speedup="5", params=SMALL, scenario=SMALL_ROUND):
+        proc = fly(port, tmp_path, timeout_s=90)
+    assert time.monotonic() - start < 60.0
+    assert proc.returncode == 1
+    last = proc.stderr.strip().splitlines()[-1]
+    assert "followed no command" in last and "vehicle locked by its operator" in last
+
+
+def test_a_silent_vehicle_is_waited_for_until_the_time_limit(tmp_path: Path) -> None:
+    port = free_port()
+    part = tmp_path / "fly.jsonl.part"
+    with sitl(port, speedup="5", params=SMALL, scenario=SMALL_ROUND) as stub:
+        proc = fly_in_background(port, tmp_path, "--max-time", "40")
+        try:
+            wait_until(lambda: records_in(part) > 50, 30, "fly never started")
+            os.kill(stub.pid, signal.SIGSTOP)  # the vehicle goes out of range
+            try:
+                out, err = proc.communicate(timeout=60)
+            finally:
+                os.kill(stub.pid, signal.SIGCONT)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait(timeout=10)
+    assert proc.returncode == 1, err
+    assert "link lost" in err and "--max-time 40 s reached (the vehicle is silent)" in err
+    log = (tmp_path / "fly.jsonl").read_text()
+    assert "link lost: no message for 3 s; holding the plan" in log
+
+
+def test_sigterm_holds_the_vehicle_and_keeps_the_log(tmp_path: Path) -> None:
+    port = free_port()
+    part = tmp_path / "fly.jsonl.part"
+    with sitl(port, "--autopilot", "ardupilot", speedup="10", params=SMALL, scenario=SMALL_ROUND):
+        proc = fly_in_background(port, tmp_path)
+        try:
+            wait_until(lambda: records_in(part) > 100, 60, "fly never started its mission")
+            proc.send_signal(signal.SIGTERM)
+            _, err = proc.communicate(timeout=30)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait(timeout=10)
+    assert proc.returncode == 143, err
+    recs = read_log(tmp_path / "fly.jsonl")
+    assert len(recs) > 100 and not part.exists()
+    assert "interrupted (SIGTERM): holding the vehicle" in recs[-1]["event"]
+    assert "mode POSHOLD" in recs[-1]["event"]
+
+
+def test_a_pilot_taking_over_stops_fly_at_once(tmp_path: Path) -> None:
+    port = free_port()
+    with sitl(
+        port,
+        "--autopilot",
+        "ardupilot",
+        "--pilot-at",
+        "120",
+        speedup="20",
+        params=SMALL,
+        scenario=SMALL_ROUND,
+    ):
+        proc = fly(port, tmp_path)
+    assert proc.returncode == 1
+    assert "the pilot took over: the vehicle is in MANUAL" in proc.stderr
+    recs = read_log(tmp_path / "fly.jsonl")
+    taken = next(k for k, r in enumerate(recs) if "pilot took over" in r.get("event", ""))
+    # Nothing commanded after it: fly never fights the pilot.
+    after = " ".join(r.get("event", "") for r in recs[taken + 1 :])
+    assert "mode " not in after and "upload" not in after
+    assert 120.0 <= recs[taken]["t"] <= 130.0
+
+
+@pytest.mark.parametrize("frame", ["sub", "boat"])
+def test_a_whole_mission_on_the_ardupilot_stub(tmp_path: Path, frame: str) -> None:
+    port = free_port()
+    with sitl(
+        port,
+        "--autopilot",
+        "ardupilot",
+        "--frame",
+        frame,
+        speedup="20",
+        params=SMALL,
+        scenario=SMALL_ROUND,
+    ):
+        proc = fly(port, tmp_path, "--disarm-at-end")
+    assert proc.returncode == 0, proc.stderr
+    name = "ArduSub" if frame == "sub" else "ArduRover"
+    assert f"{name}: waiting for" in proc.stderr and f"{name} armed" in proc.stderr
+    recs = read_log(tmp_path / "fly.jsonl")
+    states = {r["state"] for r in recs}
+    assert {"AUTO", "GUIDED"} <= states
+    events = " ".join(r.get("event", "") for r in recs)
+    assert "mode GUIDED" in events and "disarmed" in events
+    got = summary_of(tmp_path)
+    assert got["circumnavigation"]["completed"] and got["score"]["max_intrusion_m"] <= 1.0
+    assert got["score"]["final_distance_to_recovery_m"] <= 2.0

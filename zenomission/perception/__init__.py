@@ -1,0 +1,1 @@
+"""The planner's perception: the maps and patch estimates it builds from its readings."""
