@@ -47,7 +47,7 @@ def _path(log: Path) -> tuple[np.ndarray, list[str]]:
 def test_fly_against_sitl_completes_the_same_mission_as_simulate(tmp_path: Path) -> None:
     port = free_port()
     fly_log = tmp_path / "fly.jsonl"
-    with sitl(port, speedup="10"):
+    with sitl(port, speedup="20"):
         proc = fly_backup(port, fly_log, timeout_s=240)
     assert proc.returncode == 0, proc.stderr
     sim_log = simulated_log(tmp_path, ROUND, "backup")
@@ -108,7 +108,7 @@ def test_upload_refused_item_is_exit_1(tmp_path: Path) -> None:
 def test_fly_with_20_percent_loss_still_completes(tmp_path: Path) -> None:
     port = free_port()
     log = tmp_path / "fly.jsonl"
-    with sitl(port, "--drop-mission", "0.2", speedup="10"):
+    with sitl(port, "--drop-mission", "0.2", speedup="20"):
         proc = fly_backup(port, log, timeout_s=300)
     assert proc.returncode == 0, proc.stderr
     _, phases = _path(log)

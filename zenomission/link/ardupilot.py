@@ -167,8 +167,11 @@ class ArduPilot:
         elif kind == "GPS_RAW_INT":
             self.gps_fix = msg.fix_type
         elif kind == "MISSION_CURRENT":
+            # total: the items on the vehicle, without the home slot on ArduPilot (MAVLink
+            # says either may be), 0 if not supported.
             total = getattr(msg, "total", 0)
-            if self.restarting and (msg.seq > 2 or (total and total != self.mission_count)):
+            ours = total in (0, self.mission_count, self.mission_count - 1)
+            if self.restarting and (msg.seq > 2 or not ours):
                 return
             self.restarting = False
             self.mission_current = msg.seq

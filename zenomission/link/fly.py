@@ -29,7 +29,7 @@ from typing import Any
 from zenomission.errors import ZenoError, interruption
 from zenomission.link.ardupilot import ArduPilot, ArduPilotCommander, flavour_of
 from zenomission.link.gcs import GroundLink, LinkError
-from zenomission.link.mav import MISSION, mavlink, mission_items
+from zenomission.link.mav import MISSION, STATE_OF_MODE, mavlink, mission_items
 from zenomission.link.session import Session
 from zenomission.mission import Mission, Waypoint
 from zenomission.nav import NavStatus
@@ -133,6 +133,8 @@ class _Telemetry:
     yaw: float = 0.0
     wp: int = 0
     here: tuple[float, float] | None = None
+    #: Zeno's mission-manager state, from the HEARTBEATs as they are handled.
+    state: str | None = None
     home: tuple[float, float] | None = None
 
 
@@ -191,11 +193,16 @@ def fly(
     def make_commander(log: Callable[[str], None]) -> Any:
         if ap is not None:
             return ArduPilotCommander(ap, session_fast, home, lambda: tel.here, log)
-        return Sequencer(PlannerLink(ground, home, log), log)
+        return Sequencer(
+            PlannerLink(ground, home, log),
+            log,
+            clock=lambda: ground.vehicle_now() - (session.t0_s or 0.0) if session else 0.0,
+        )
 
     from zenomission.geo import FastFrame
 
     session_fast = FastFrame(params.area.frame)
+    session: Session | None = None
     session = Session(params, tracker, make_commander, scenario, name="mavlink", writer=writer)
     planner = session.planner
     commander = session.commander
@@ -204,7 +211,11 @@ def fly(
         kind = msg.get_type()
         if ap is not None:
             ap.on_message(msg)
-        if kind == "ATTITUDE":
+        if kind == "HEARTBEAT" and ap is None and msg.get_srcSystem() == ground.target[0]:
+            # The state when this heartbeat was sent (records queued during an upload
+            # carry the state the vehicle stood in, not the one the upload led to).
+            tel.state = STATE_OF_MODE.get(msg.custom_mode, tel.state)
+        elif kind == "ATTITUDE":
             tel.yaw = msg.yaw
         elif kind == "MISSION_CURRENT":
             tel.wp = max(0, msg.seq - 2)
@@ -226,7 +237,7 @@ def fly(
                     depth,
                     yaw,
                     speed,
-                    commander.state_name(),
+                    tel.state or commander.state_name(),
                     tel.wp,
                     course_rad=math.atan2(msg.vy, msg.vx) if speed > 0 else None,
                 )

@@ -219,35 +219,46 @@ class GroundLink:
 
     # --- the mission protocol ----------------------------------------------------------------
     def upload_items(self, items: Sequence[Item], mission_type: int = MISSION) -> None:
-        """Upload items of one type; raises LinkError with the vehicle's reason if refused."""
+        """Upload items of one type; raises LinkError with the vehicle's reason if refused.
+
+        The vehicle drives the transfer (it requests each item and asks again when one is
+        lost); on a silence the last item asked for is sent again, and MISSION_COUNT while
+        nothing was asked yet. ``tries`` silences in a row end it.
+        """
         ts, tc = self.target
         name = TYPE_NAMES[mission_type]
-        for _ in range(self.tries):
-            self.conn.mav.mission_count_send(ts, tc, len(items), mission_type)
-            sent_any = False
-            while True:
-                msg = self._wait(
-                    lambda m: (
-                        m.get_type() in ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK")
-                        and getattr(m, "mission_type", MISSION) == mission_type
-                    ),
-                    self.wall_timeout(self.timeout_s * (2 if not sent_any else 1)),
-                )
-                if msg is None:
-                    break  # time-out: start again with MISSION_COUNT (or the vehicle re-requests)
-                if msg.get_type() == "MISSION_ACK":
-                    if msg.type == mavlink.MAV_MISSION_ACCEPTED:
-                        return
-                    if msg.type == mavlink.MAV_MISSION_INVALID_SEQUENCE:
-                        continue  # ArduPilot: an item it did not ask for (a repeat); it asks again
-                    result = mavlink.enums["MAV_MISSION_RESULT"][msg.type].name
-                    said = f" ({self.last_said})" if self.last_said else ""
-                    raise LinkError(f"the vehicle refused the {name} upload: {result}{said}")
-                if 0 <= msg.seq < len(items):
-                    send_item(self.conn, ts, tc, items[msg.seq]._replace(mission_type=mission_type))
-                    sent_any = True
-            if not items:
+        self.conn.mav.mission_count_send(ts, tc, len(items), mission_type)
+        asked: int | None = None
+        misses = 0
+        while misses < self.tries:
+            msg = self._wait(
+                lambda m: (
+                    m.get_type() in ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK")
+                    and getattr(m, "mission_type", MISSION) == mission_type
+                ),
+                self.wall_timeout(self.timeout_s * (2 if asked is None else 1)),
+            )
+            if msg is None:
+                misses += 1
+                if asked is None:
+                    self.conn.mav.mission_count_send(ts, tc, len(items), mission_type)
+                else:
+                    send_item(self.conn, ts, tc, items[asked]._replace(mission_type=mission_type))
                 continue
+            if msg.get_type() == "MISSION_ACK":
+                if msg.type == mavlink.MAV_MISSION_ACCEPTED:
+                    if not items or asked == len(items) - 1:
+                        return
+                    continue  # a late answer to an earlier clear or upload, not to this one
+                if msg.type == mavlink.MAV_MISSION_INVALID_SEQUENCE:
+                    continue  # ArduPilot: an item it did not ask for (a repeat); it asks again
+                result = mavlink.enums["MAV_MISSION_RESULT"][msg.type].name
+                said = f" ({self.last_said})" if self.last_said else ""
+                raise LinkError(f"the vehicle refused the {name} upload: {result}{said}")
+            if 0 <= msg.seq < len(items):
+                misses = 0
+                asked = msg.seq
+                send_item(self.conn, ts, tc, items[msg.seq]._replace(mission_type=mission_type))
         raise LinkError(f"{name} upload: no answer after {self.tries} tries")
 
     def download_items(self, mission_type: int = MISSION) -> list[Item]:

@@ -127,7 +127,7 @@ class Session:
             (n, e),
             nav.depth_m,
             nav.yaw_rad,
-            self.commander.state_name(),
+            nav.state,
             self.planner.phase,
             c_pct,
             nav.wp_index,

@@ -55,13 +55,20 @@ from zenomission.sim.clock import StubClock
 from zenomission.sim.scenario import Scenario
 from zenomission.sim.vehicle import CommandRefused, State
 
-#: The vehicle re-requests a mission item after this long (s of wall time: a ground
-#: station answers in its own time, whatever the speed-up), then RETRY_S.
+#: The vehicle re-requests a mission item after this long (s of the vehicle's time), then
+#: RETRY_S, and never sooner than WALL_RETRY_S of wall time (a ground station answers in
+#: its own time, whatever the speed-up) or 1.5 round trips of the impaired link.
 FIRST_RETRY_S = 1.5
-RETRY_S = 0.25
-MAX_TRIES = 5
+RETRY_S = 0.5
+WALL_RETRY_S = 0.1
+#: An upload with no new item for this long (s of wall time) is cancelled, as ArduPilot's.
+UPLOAD_TIMEOUT_S = 8.0
 #: The ArduPilot stub's position estimate becomes usable this long after its start (s).
 EKF_READY_S = 8.0
+#: A GUIDED velocity is flown as a point this far ahead (s of travel); a velocity target
+#: not renewed for GUIDED_TIMEOUT_S (s) is dropped and the vehicle stops, as ArduSub's.
+GUIDED_AHEAD_S = 3.0
+GUIDED_TIMEOUT_S = 3.0
 
 
 @dataclass(frozen=True)
@@ -142,8 +149,8 @@ class Upload:
     count: int
     sender: tuple[int, int]
     items: list[Item] = field(default_factory=list)
-    tries: int = 0
     last_request: float = 0.0
+    progress_at: float = field(default_factory=time.monotonic)
 
 
 class SitlVehicle:
@@ -204,10 +211,10 @@ class SitlVehicle:
         return int((self.world.t_s + self.options.boot_s) * 1000)
 
     def _retry_s(self, first: bool) -> float:
-        """Wall seconds before re-requesting a mission item: more than a round trip."""
-        base = FIRST_RETRY_S if first else RETRY_S
+        """Wall seconds before re-requesting a mission item (see FIRST_RETRY_S)."""
+        base = (FIRST_RETRY_S if first else RETRY_S) / self.speedup
         rtt = 2.0 * (self.options.latency_s + self.options.jitter_s) / self.speedup
-        return max(base, 1.5 * rtt)
+        return max(base, 1.5 * rtt, WALL_RETRY_S)
 
     # --- outgoing ---------------------------------------------------------------------------
     def custom_mode(self) -> int:
@@ -276,7 +283,6 @@ class SitlVehicle:
     def _request(self, up: Upload, seq: int) -> None:
         self.conn.mav.mission_request_int_send(up.sender[0], up.sender[1], seq, up.mission_type)
         up.last_request = time.monotonic()
-        up.tries += 1
 
     def handle(self, msg: Any) -> None:
         """One incoming message."""
@@ -366,7 +372,7 @@ class SitlVehicle:
             self.upload = None
             return
         up.items.append(item._replace(mission_type=up.mission_type))
-        up.tries = 0
+        up.progress_at = time.monotonic()
         if len(up.items) == up.count:
             self._commit(up.mission_type, up.items, msg)
             self.upload = None
@@ -547,7 +553,7 @@ class SitlVehicle:
         now = time.monotonic()
         up = self.upload
         if up is not None and now - up.last_request > self._retry_s(not up.items):
-            if up.tries >= MAX_TRIES:
+            if now - up.progress_at > UPLOAD_TIMEOUT_S:
                 self.conn.mav.mission_ack_send(
                     up.sender[0],
                     up.sender[1],
@@ -611,6 +617,7 @@ class ArduPilotSitl(SitlVehicle):
         self.speed_mps = params.speed_mps
         self.current = 1
         self._seqs: list[int] = []
+        self._target_until: float | None = None
         self.vehicle.halt()
         self.pilot_done = False
         self._last_status = -1.0
@@ -724,10 +731,29 @@ class ArduPilotSitl(SitlVehicle):
         super().handle(msg)
 
     def _target(self, msg: Any) -> None:
+        """A GUIDED target: a position (flown to, then held), a position and a velocity, or a
+        velocity alone (flown along, a point GUIDED_AHEAD_S ahead at a time); a moving
+        target stops being followed GUIDED_TIMEOUT_S after the last one, as ArduPilot's."""
         if self.mode != "GUIDED" or not self.is_armed:
             return  # ArduPilot ignores targets outside GUIDED
         depth = -msg.alt if (self.options.frame == "sub" and msg.alt < 0) else 0.0
-        self.vehicle.steer([Waypoint(msg.lat_int / 1e7, msg.lon_int / 1e7, depth, self.speed_mps)])
+        mask = msg.type_mask
+        use_pos = not mask & 0b111
+        use_vel = not mask & 0b111000
+        v = self.vehicle
+        if use_pos:
+            n, e = self.fast.ll2ned(msg.lat_int / 1e7, msg.lon_int / 1e7)
+        else:
+            n, e = v.n, v.e
+        speed = self.speed_mps
+        if use_vel:
+            speed = math.hypot(msg.vx, msg.vy) or speed
+            n, e = n + msg.vx * GUIDED_AHEAD_S, e + msg.vy * GUIDED_AHEAD_S
+            self._target_until = self.world.t_s + GUIDED_TIMEOUT_S
+        else:
+            self._target_until = None
+        lat, lon = self.fast.ned2ll(n, e)
+        self.vehicle.steer([Waypoint(lat, lon, depth, speed)])
 
     def run_command(self, msg: Any) -> int:
         """ArduPilot's answers: arming, modes, missions, speed."""
@@ -773,7 +799,12 @@ class ArduPilotSitl(SitlVehicle):
 
     # --- the clock ------------------------------------------------------------------------------
     def tick(self) -> None:
-        """The pilot who takes over (test option), and the estimate's status once a second."""
+        """The pilot who takes over (test option), a GUIDED velocity that was not renewed,
+        and the estimate's status once a second."""
+        if self._target_until is not None and self.world.t_s > self._target_until:
+            self._target_until = None
+            if self.mode == "GUIDED":
+                self.vehicle.halt()
         at = self.options.pilot_at_s
         if at is not None and not self.pilot_done and self.world.t_s >= at:
             self.pilot_done = True

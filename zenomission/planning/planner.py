@@ -50,6 +50,8 @@ MOVED_DISTANCE_M = 2.0
 MAX_REVISITS = 3
 #: A vehicle within the border clearance first goes this far (m) inside it.
 BACK_INSIDE_M = 1.5
+#: The safe return ends this far (m, at most the border clearance) inside the border.
+HOLD_INSIDE_M = 0.3
 
 
 @dataclass(frozen=True)
@@ -568,6 +570,10 @@ class Planner:
             here, first = self._route_start(clearance)
             path = [here, into(self.area.inner(clearance), rec)]
         pts = first + [(float(p[0]), float(p[1])) for p in path[1:]]
-        if math.dist(pts[-1], (float(rec[0]), float(rec[1]))) > 0.01:
-            pts.append((float(rec[0]), float(rec[1])))
+        # A recovery point on the border (WP0 by default, a vertex) is held just inside it:
+        # a vehicle holding position there would wander outside by its own jitter.
+        hold = into(self.area.inner(min(HOLD_INSIDE_M, clearance)), np.asarray(rec, dtype=float))
+        hold_pt = (float(hold[0]), float(hold[1]))
+        if math.dist(pts[-1], hold_pt) > 0.01:
+            pts.append(hold_pt)
         return pts

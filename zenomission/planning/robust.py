@@ -133,7 +133,7 @@ class RobustTracker:
     #: A stretch's waypoints are this far apart (m), over at least this long (s) of travel.
     spacing_m: float = 1.5
     stretch_s: float = 10.0
-    max_stretch_m: float = 15.0
+    max_stretch_m: float = 40.0
     #: A drift-triggered replacement waits this many replacement costs (at least min_gap_s).
     cost_factor: float = 6.0
     min_gap_s: float = 1.0
@@ -149,8 +149,15 @@ class RobustTracker:
     heading_band_rad: float = math.radians(15.0)
     #: (points flown now, Local m, from where the vehicle was; turn rate; time sent; escape)
     plan_pts: np.ndarray | None = None
+    #: The segment of plan_pts the vehicle was last nearest.
+    plan_k: int = 0
+    #: A stretch's waypoints keep within this (m) of the predicted level.
+    simplify_m: float = 0.15
     plan_omega: float = 0.0
     plan_t: float = -1e9
+    #: When the vehicle began flying the stretch (the first reading after the commander
+    #: delivered it): what the link's cost took is not time spent flying it.
+    flying_t: float | None = None
     plan_escape: bool = False
     plan_model: bool = False
     omegas: list[float] = field(default_factory=list)
@@ -187,6 +194,8 @@ class RobustTracker:
     model_m: float = 12.0
 
     def _level(self, planner: Planner) -> float:
+        """The level tracked (percent): level_fraction x soglia (near_border_fraction while
+        squeezing past the border)."""
         fraction = (
             self.near_border_fraction if self.squeezing_at is not None else self.level_fraction
         )
@@ -216,6 +225,7 @@ class RobustTracker:
         self.history = []
         self.loop = []
         self.plan_pts = None
+        self.plan_k = 0
         self.plan_t = -1e9
         self.omegas = []
         self.gradient_pct_m = 8.0
@@ -227,8 +237,28 @@ class RobustTracker:
         if not recent or sum(recent) / len(recent) < 100.0 * planner.params.soglia_avvicinamento:
             return None
         self.reset()
+        self._seed_samples(planner)
         leg = self._leg(planner, "approach")
         return leg if isinstance(leg, Fly) else None
+
+    def _seed_samples(self, planner: Planner) -> None:
+        """Start the field model from the readings that led to the patch (the last seconds
+        of exploration, averaged every half second), so that the first stretch round it is
+        already a predicted one: over a slow link the law's short legs would leave the
+        vehicle standing more than going."""
+        recent = list(planner.recent)
+        if len(recent) < 10:
+            return
+        arr = np.asarray(recent)
+        run = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(arr[:, 2:4], axis=0).T))])
+        run -= run[-1]  # metres before the detection: negative
+        bins = np.floor((arr[:, 0] - arr[-1, 0]) / self.replan_s)
+        for b in np.unique(bins):
+            sel = bins == b
+            a, bb = arr[sel, 2].mean(), arr[sel, 3].mean()
+            self.samples.append(
+                (float(a), float(bb), float(arr[sel, 1].mean()), float(run[sel].mean()))
+            )
 
     def _law(self, planner: Planner) -> tuple[float, float, float]:
         """The reading now, its rate (percent, percent/s) and the law's turn rate (rad/s)."""
@@ -289,7 +319,9 @@ class RobustTracker:
                 if keep == 0:
                     return self._border(planner, pts)
                 self.plan_model = True
-                return self._planned(planner, pts[:keep], 0.0, False, phase)
+                return self._planned(
+                    planner, self._simplified(planner, pts[:keep]), 0.0, False, phase
+                )
             # No model yet (or none that holds here): the law's short legs.
             self.plan_model = False
             distances = self.lookahead_m
@@ -367,6 +399,8 @@ class RobustTracker:
         target = math.log(self._level(planner))
         x, y = planner.pos_local[0] - a0, planner.pos_local[1] - b0
         start = value(x, y)
+        # Inside the level, out again sooner: half the lead-in.
+        lead = self.lead_m * (0.5 if start > target else 1.0)
         gx, gy = grad(x, y)
         if math.hypot(gx, gy) < 0.01:  # under 1 % per metre: no contour to follow here
             return None
@@ -384,7 +418,7 @@ class RobustTracker:
             x += step * self.direction * gy / norm
             y -= step * self.direction * gx / norm
             travelled += step
-            goal = start + (target - start) * min(1.0, travelled / self.lead_m)
+            goal = start + (target - start) * min(1.0, travelled / lead)
             for _ in range(3):  # back onto the level set (Newton along the gradient)
                 gx, gy = grad(x, y)
                 g2 = gx * gx + gy * gy
@@ -428,13 +462,28 @@ class RobustTracker:
         """Remember the stretch about to be flown (to tell when it runs out, or the law
         disagrees with it) and return it."""
         self.plan_pts = np.array([planner.pos_local, *pts], dtype=float)
+        self.plan_k = 0
         self.plan_omega = omega
         self.plan_t = planner.t_s
+        self.flying_t = None
         self.plan_escape = escape
         return Fly(tuple(pts), phase, note)
 
+    def _simplified(
+        self, planner: Planner, pts: list[tuple[float, float]]
+    ) -> list[tuple[float, float]]:
+        """The stretch with as few waypoints as keep it within ``simplify_m`` (m) of the
+        predicted level: each waypoint is a round trip to upload over a slow link."""
+        line = LineString([planner.pos_local, *pts]).simplify(
+            self.simplify_m, preserve_topology=False
+        )
+        out = [(float(x), float(y)) for x, y in line.coords[1:]]
+        return out if len(out) >= 2 else pts
+
     def _remaining_m(self, pos: tuple[float, float]) -> float:
-        """Length (m) of the stretch left from the point nearest ``pos``."""
+        """Length (m) of the stretch left from the point nearest ``pos`` among the next
+        few segments (a stretch longer than the contour goes round more than once: the
+        vehicle's progress along it only moves forwards)."""
         pts = self.plan_pts
         if pts is None or len(pts) < 2:
             return 0.0
@@ -444,7 +493,9 @@ class RobustTracker:
         rel = np.asarray(pos) - a
         u = np.clip((rel * d).sum(axis=1) / np.maximum(seg * seg, 1e-12), 0.0, 1.0)
         off = np.hypot(*(rel - u[:, None] * d).T)
-        k = int(np.argmin(off))
+        window = slice(self.plan_k, min(len(seg), self.plan_k + 3))
+        k = self.plan_k + int(np.argmin(off[window]))
+        self.plan_k = k
         return float((1 - u[k]) * seg[k] + seg[k + 1 :].sum())
 
     def _replace_due(self, planner: Planner, law: tuple[float, float, float]) -> bool:
@@ -454,7 +505,9 @@ class RobustTracker:
         if self.plan_pts is None:
             return True
         c, c_dot, omega = law
-        since = planner.t_s - self.plan_t
+        if self.flying_t is None:
+            self.flying_t = planner.t_s
+        since = planner.t_s - self.flying_t
         soglia = 100.0 * planner.params.soglia
         level = self._level(planner)
         if c >= soglia:
@@ -475,7 +528,7 @@ class RobustTracker:
             return drift > self.drift_fraction * self.omega_max_rps and since >= self._gap_s(
                 planner
             )
-        if c > level + 0.5 * (soglia - level) and since >= 1.0:
+        if c > level + 0.5 * (soglia - level) and since >= 2.0:
             return True  # halfway from the level to soglia: turn away now
         strayed = abs(c - level) > self.level_band * level or abs(
             c_dot
@@ -572,7 +625,9 @@ class RobustTracker:
         self.history.append(pos)
         c, _ = self._estimate(planner)
         level = self._level(planner)
-        self.samples.append((pos[0], pos[1], c, self.travelled_m))
+        moving = planner.nav is not None and planner.nav.speed_mps > 0.3 * planner.params.speed_mps
+        if moving:  # a vehicle standing through a replacement adds nothing but weight
+            self.samples.append((pos[0], pos[1], c, self.travelled_m))
         if len(self.samples) > 400:
             del self.samples[:100]
         if self.start is None:

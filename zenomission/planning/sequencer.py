@@ -48,8 +48,12 @@ class Sequencer:
         max_tries: int = 5,
         give_up_s: float = 45.0,
         stall_s: float = 10.0,
+        clock: Callable[[], float] | None = None,
     ) -> None:
         self.link = link
+        #: The vehicle's time now (s): a ground station that blocks on a command must not
+        #: measure its cost on a clock that stood still meanwhile.
+        self.clock = clock
         self.log = log
         self.min_retry_s = min_retry_s
         self.max_tries = max_tries
@@ -147,7 +151,8 @@ class Sequencer:
         state = self.link.state()
         # Done once our list runs; a short one may already be COMPLETED when next heard.
         if self.started and state in ("RUNNING", "COMPLETED"):
-            self.stats.replacements.append((self.asked_t, self.t_s))
+            now = max(self.t_s, self.clock()) if self.clock is not None else self.t_s
+            self.stats.replacements.append((self.asked_t, now))
             self.current = self.pending
             self.pending = None
             self.last = None
