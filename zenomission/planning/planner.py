@@ -50,8 +50,11 @@ MOVED_DISTANCE_M = 2.0
 MAX_REVISITS = 3
 #: A vehicle within the border clearance first goes this far (m) inside it.
 BACK_INSIDE_M = 1.5
-#: The safe return ends this far (m, at most the border clearance) inside the border.
+#: The safe return ends HOLD_INSIDE_FRACTION of the border clearance inside the border,
+#: and at least HOLD_INSIDE_M (m; never more than the clearance): an operator who sets a
+#: wide clearance for a vehicle that overshoots (a boat) gets its hold point further in.
 HOLD_INSIDE_M = 0.3
+HOLD_INSIDE_FRACTION = 0.3
 
 
 @dataclass(frozen=True)
@@ -572,7 +575,8 @@ class Planner:
         pts = first + [(float(p[0]), float(p[1])) for p in path[1:]]
         # A recovery point on the border (WP0 by default, a vertex) is held just inside it:
         # a vehicle holding position there would wander outside by its own jitter.
-        hold = into(self.area.inner(min(HOLD_INSIDE_M, clearance)), np.asarray(rec, dtype=float))
+        inside = min(clearance, max(HOLD_INSIDE_M, HOLD_INSIDE_FRACTION * clearance))
+        hold = into(self.area.inner(inside), np.asarray(rec, dtype=float))
         hold_pt = (float(hold[0]), float(hold[1]))
         if math.dist(pts[-1], hold_pt) > 0.01:
             pts.append(hold_pt)

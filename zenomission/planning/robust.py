@@ -295,6 +295,14 @@ class RobustTracker:
         c, _, omega = law
         speed = planner.params.speed_mps
         a, b = planner.pos_local
+        if (
+            self.squeezing_at is not None
+            and c >= self.squeeze_limit * 100.0 * planner.params.soglia
+        ):
+            # No gap between the patch and the border here: the squeeze is over, and the
+            # border counts as reached (turn back along the track).
+            self.squeezing_at = -math.inf
+            return self._border(planner, [])
         # Following the contour, the vehicle may use half the border clearance: a patch
         # near a vertex leaves a gap narrower than clearance + standoff.
         inner = planner.area.inner(self.border_fraction * planner.params.border_clearance_m)
@@ -511,7 +519,9 @@ class RobustTracker:
         soglia = 100.0 * planner.params.soglia
         level = self._level(planner)
         if c >= soglia:
-            return since >= 1.0
+            # In the patch: out at once, then let a way out (down the gradient) be flown
+            # rather than replaced every second, which would only stop the vehicle there.
+            return since >= (self._gap_s(planner) if self.plan_escape else 1.0)
         cost = planner.commander.replace_cost_s()
         speed = planner.params.speed_mps
         reserve = max(1.0, speed * (cost + 1.0)) + planner.commander.lead_m(speed)
