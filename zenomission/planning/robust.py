@@ -170,6 +170,8 @@ class RobustTracker:
     squeezing_at: float | None = None
     close_m: float = 2.5
     lost_s: float = 20.0
+    #: Going round, readings below this fraction of the level replace the stretch at once.
+    lost_fraction: float = 0.6
     max_circumnavigation_s: float = 1800.0
     direction: int = 1
     start: tuple[float, float] | None = None
@@ -540,6 +542,8 @@ class RobustTracker:
             )
         if c > level + 0.5 * (soglia - level) and since >= 2.0:
             return True  # halfway from the level to soglia: turn away now
+        if c < self.lost_fraction * level and since >= 2.0:
+            return True  # well below the level, on the way to losing the patch: turn back now
         strayed = abs(c - level) > self.level_band * level or abs(
             c_dot
         ) > speed * self.gradient_pct_m * math.sin(self.heading_band_rad)
