@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -36,8 +36,8 @@ import numpy as np
 from zenomission.errors import ZenoError
 from zenomission.geo import FastFrame
 from zenomission.link.gcs import GroundLink, LinkError
-from zenomission.link.mav import MISSION, Item, mavlink
-from zenomission.mission import Waypoint
+from zenomission.link.mav import MISSION, Item, mavlink, mission_items
+from zenomission.mission import Mission, Waypoint
 from zenomission.planning.command import CommandStats
 
 #: Target type masks: position and velocity (ignore acceleration, yaw, yaw rate), and
@@ -379,56 +379,13 @@ class ArduPilotCommander:
 
     # --- missions (AUTO) ------------------------------------------------------------------------
     def _items(self, waypoints: Sequence[Waypoint]) -> list[Item]:
-        home = self.home_ll_deg()
-        speed = waypoints[0].speed_mps if waypoints else 0.5
-        items = [
-            Item(
-                0,
-                mavlink.MAV_FRAME_GLOBAL_INT,
-                mavlink.MAV_CMD_NAV_WAYPOINT,
-                0,
-                1,
-                0,
-                0,
-                0,
-                0,
-                round(home[0] * 1e7),
-                round(home[1] * 1e7),
-                0.0,
-            ),
-            Item(
-                1,
-                mavlink.MAV_FRAME_MISSION,
-                mavlink.MAV_CMD_DO_CHANGE_SPEED,
-                0,
-                1,
-                1,
-                speed,
-                -1,
-                0,
-                0,
-                0,
-                0.0,
-            ),
-        ]
-        for w in waypoints:
-            items.append(
-                Item(
-                    len(items),
-                    mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-                    mavlink.MAV_CMD_NAV_WAYPOINT,
-                    0,
-                    1,
-                    0,
-                    ACCEPT_M,
-                    0,
-                    0,
-                    round(w.lat_deg * 1e7),
-                    round(w.lon_deg * 1e7),
-                    self._alt(w),
-                )
-            )
+        """The mission as ``mission_items`` writes it (home, speed, waypoints), then a LOITER_UNLIM at the
+        last waypoint so that the vehicle holds there; a boat flies every waypoint at 0 m."""
+        if not self.vehicle.flavour.underwater:
+            waypoints = [replace(w, depth_m=0.0) for w in waypoints]
         last = waypoints[-1]
+        mission = Mission("fly", tuple(waypoints), self.home_ll_deg(), last.ll, ())
+        items = mission_items(mission)
         items.append(
             Item(
                 len(items),
@@ -442,13 +399,10 @@ class ArduPilotCommander:
                 0,
                 round(last.lat_deg * 1e7),
                 round(last.lon_deg * 1e7),
-                self._alt(last),
+                items[-1].z,  # the last waypoint's altitude
             )
         )
         return items
-
-    def _alt(self, w: Waypoint) -> float:
-        return -w.depth_m if self.vehicle.flavour.underwater else 0.0
 
     def _start_mission(self, waypoints: Sequence[Waypoint]) -> None:
         items = self._items(waypoints)

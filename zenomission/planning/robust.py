@@ -147,14 +147,13 @@ class RobustTracker:
     #: or the heading strays this much (rad) from the contour.
     level_band: float = 0.12
     heading_band_rad: float = math.radians(15.0)
-    #: (points flown now, Local m, from where the vehicle was; turn rate; time sent; escape)
-    plan_pts: np.ndarray | None = None
-    #: The segment of plan_pts the vehicle was last nearest.
-    plan_k: int = 0
     #: A stretch's waypoints keep within this (m) of the predicted level.
     simplify_m: float = 0.15
+    #: (points flown now, Local m, from where the vehicle was; turn rate; escape)
+    plan_pts: np.ndarray | None = None
     plan_omega: float = 0.0
-    plan_t: float = -1e9
+    #: The segment of plan_pts the vehicle was last nearest.
+    plan_k: int = 0
     #: When the vehicle began flying the stretch (the first reading after the commander
     #: delivered it): what the link's cost took is not time spent flying it.
     flying_t: float | None = None
@@ -228,7 +227,6 @@ class RobustTracker:
         self.loop = []
         self.plan_pts = None
         self.plan_k = 0
-        self.plan_t = -1e9
         self.omegas = []
         self.gradient_pct_m = 8.0
         self.samples = []
@@ -474,7 +472,6 @@ class RobustTracker:
         self.plan_pts = np.array([planner.pos_local, *pts], dtype=float)
         self.plan_k = 0
         self.plan_omega = omega
-        self.plan_t = planner.t_s
         self.flying_t = None
         self.plan_escape = escape
         return Fly(tuple(pts), phase, note)
