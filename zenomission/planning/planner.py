@@ -154,6 +154,8 @@ class Planner:
         self.last_nav_t: float | None = None
         self.silent = False
         self.exploration: tuple[Waypoint, ...] = ()
+        #: The exploration waypoint to resume from (see remaining_exploration).
+        self.explore_k = 0
         self.outcome = Outcome()
         self.flying: Fly | None = None
         #: While exploring, the map is inspected at this period (s), as the report's
@@ -212,6 +214,8 @@ class Planner:
     def set_phase(self, phase: str, note: str = "") -> None:
         """Change phase, logging it."""
         if phase != self.phase:
+            if self.phase == "explore" and self.exploration:
+                self.explore_k = self._exploration_ahead()
             self.event(f"phase {self.phase} -> {phase}" + (f": {note}" if note else ""))
             self.phase = phase
 
@@ -350,6 +354,7 @@ class Planner:
                 if sweep:
                     self.event(f"exploring the part not yet covered: {len(sweep) // 2} transects")
                     self.exploration = self.waypoints(sweep)
+                    self.explore_k = 0
                     self.explore_through(sweep)
                     return
             if not self.outcome.patch_found:
@@ -389,14 +394,31 @@ class Planner:
             self.event(f"patch lost: {step.note}; resuming exploration")
             self.resume_exploration()
 
+    def _exploration_ahead(self) -> int:
+        """Index of the exploration waypoint the vehicle is flying to: the end of the leg
+        nearest it, among the legs not already left behind (the start of the first if it is
+        before it). Taken when exploration is left, on the leg itself: after going round a
+        patch, the vehicle may be as near a leg already flown as the one it left."""
+        pts = np.array([self.area.to_local(w.ll) for w in self.exploration])
+        first = max(0, self.explore_k - 1)
+        if len(pts) - first < 2:
+            return len(pts) - 1
+        here = np.array(self.pos_local)
+        a, d = pts[first:-1], np.diff(pts[first:], axis=0)
+        u = np.clip(((here - a) * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-12), 0, 1)
+        leg = int(np.argmin(np.hypot(*(a + u[:, None] * d - here).T)))
+        return first + (leg if leg == 0 and u[0] == 0.0 else leg + 1)
+
     def remaining_exploration(self) -> tuple[Waypoint, ...]:
-        """The exploration waypoints from the one nearest the vehicle on (empty if at the end)."""
+        """The exploration waypoints still to fly, from the one the vehicle was flying to
+        when it left the exploration (empty if at the end)."""
         if not self.exploration:
             return ()
-        pts = np.array([self.area.to_local(w.ll) for w in self.exploration])
-        k = int(np.argmin(np.hypot(*(pts - np.array(self.pos_local)).T)))
-        rest = self.exploration[k:]
-        if len(rest) == 1 and math.dist(tuple(pts[-1]), self.pos_local) < 2.0:
+        if self.phase == "explore":
+            self.explore_k = self._exploration_ahead()
+        rest = self.exploration[self.explore_k :]
+        last = self.area.to_local(self.exploration[-1].ll)
+        if len(rest) == 1 and math.dist(tuple(last), self.pos_local) < 2.0:
             return ()
         return rest
 
