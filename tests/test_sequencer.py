@@ -22,13 +22,19 @@ def _flat(lat: float, lon: float) -> tuple[float, float]:
 class Rig:
     """A vehicle, the simulator's link to it and a sequencer, on one clock (0.1 s steps)."""
 
-    def __init__(self, rtt_s: float = 0.2, loss: float = 0.0, vehicle: Vehicle | None = None):
+    def __init__(
+        self,
+        rtt_s: float = 0.2,
+        loss: float = 0.0,
+        vehicle: Vehicle | None = None,
+        protocol: str = "ros",
+    ):
         self.t = 0.0
         self.vehicle = vehicle or Vehicle(_flat, 0.0, 0.0)
         self.events: list[str] = []
         self.link = SimLink(
             self.vehicle,
-            LinkModel(rtt_s, loss),
+            LinkModel(rtt_s, loss, protocol),
             np.random.default_rng(1),
             lambda: self.t,
             self.events.append,
@@ -64,6 +70,33 @@ def test_a_replacement_goes_pause_delete_upload_start_a_round_trip_each() -> Non
     rig.run(5.0, until=lambda: not rig.seq.busy)
     assert rig.events == ["pause", "delete", "upload 2 waypoints", "start"]
     assert rig.seq.replace_cost_s() > 1.2  # four round trips of 0.4 s, measured
+
+
+def test_a_mavlink_upload_costs_a_round_trip_per_item_and_is_not_sent_twice() -> None:
+    points = [(float(k), 30.0) for k in range(12)]
+    ros, mav = Rig(rtt_s=1.0), Rig(rtt_s=1.0, protocol="mavlink")
+    for rig in (ros, mav):
+        rig.seq.replace(waypoints(*points))
+        rig.run(60.0, until=lambda rig=rig: not rig.seq.busy)
+        assert rig.vehicle.state is State.RUNNING
+    # ROS: upload and start, a round trip each. MAVLink: the vehicle asks for each of the
+    # 12 items in turn, a round trip each, before it is READY.
+    assert 2.0 - 1e-9 <= ros.seq.stats.replacements[0][1] < 3.5
+    assert 13.5 - 1e-9 <= mav.seq.stats.replacements[0][1] < 16.0
+    # The ground station waits for the transfer: one upload, not one per retry time.
+    assert mav.seq.stats.uploads == 1
+    assert mav.seq.replace_cost_s() > 4 * ros.seq.replace_cost_s()
+
+
+def test_lost_mavlink_items_are_asked_for_again_at_the_vehicles_retry_time() -> None:
+    clean, lossy = (Rig(1.0, loss, protocol="mavlink") for loss in (0.0, 0.3))
+    for rig in (clean, lossy):
+        rig.seq.replace(waypoints(*[(float(k), 30.0) for k in range(20)]))
+        rig.run(200.0, until=lambda rig=rig: not rig.seq.busy)
+        assert rig.vehicle.state is State.RUNNING and rig.seq.failure is None
+    # About half the 20 exchanges lose their request or item; each costs 1.5 s or more.
+    extra_s = lossy.seq.stats.replacements[0][1] - clean.seq.stats.replacements[0][1]
+    assert extra_s > 8.0
 
 
 def test_a_refused_pause_on_a_completed_list_is_acted_on_not_fought() -> None:

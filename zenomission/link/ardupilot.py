@@ -317,6 +317,10 @@ class ArduPilotCommander:
         ][-8:]
         return sum(steered) / len(steered) if steered else 0.1
 
+    def notice_s(self) -> float:
+        """A GUIDED target is replaced on the fly: ask a replacement's cost (s) ahead."""
+        return self.replace_cost_s()
+
     def lead_m(self, speed_mps: float) -> float:
         """How far ahead (m) the GUIDED target goes."""
         return (LEAD_S if self.vehicle.flavour.posvel else CARROT_S) * speed_mps

@@ -45,9 +45,14 @@ class CommandStats:
 class Commander(Protocol):
     """What the planner needs from a vehicle: fly this list, and say how it goes."""
 
-    stats: CommandStats
-    #: Why the commander gave up (the vehicle refuses everything, ...); None while it works.
-    failure: str | None
+    @property
+    def stats(self) -> CommandStats:
+        """What the commands cost so far."""
+
+    @property
+    def failure(self) -> str | None:
+        """Why the commander gave up (the vehicle refuses everything, ...); None while it
+        works."""
 
     @property
     def busy(self) -> bool:
@@ -74,3 +79,7 @@ class Commander(Protocol):
     def lead_m(self, speed_mps: float) -> float:
         """How far (m) ahead of the vehicle a steered stretch must still reach for the
         vehicle to keep its speed (a GUIDED target is set that far ahead)."""
+
+    def notice_s(self) -> float:
+        """Vehicle seconds (s) before a stretch runs out that its replacement must be asked
+        for: what asking earlier saves (nothing, where every replacement stops the vehicle)."""

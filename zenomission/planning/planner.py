@@ -34,6 +34,7 @@ from zenomission.patterns.clessidra import clessidra_rombo
 from zenomission.patterns.transects import sweep_lines
 from zenomission.perception.maps import Maps
 from zenomission.planning.command import Commander
+from zenomission.planning.guard import Guard
 from zenomission.route import Router, into
 
 PHASES = ("explore", "approach", "circumnavigate", "reverse", "return", "done")
@@ -142,7 +143,8 @@ class Planner:
         self.area = params.area
         self.fast = FastFrame(params.area.frame)
         self.tracker = tracker
-        self.commander = commander
+        #: Every list goes through the guard: no waypoint outside the work area.
+        self.commander: Commander = Guard(commander, params.area, lambda text: log(self.t_s, text))
         self._log = log
         self.silence_s = silence_s
         self.maps = Maps(params.area, params.radius_m)

@@ -521,9 +521,9 @@ class RobustTracker:
             # In the patch: out at once, then let a way out (down the gradient) be flown
             # rather than replaced every second, which would only stop the vehicle there.
             return since >= (self._gap_s(planner) if self.plan_escape else 1.0)
-        cost = planner.commander.replace_cost_s()
         speed = planner.params.speed_mps
-        reserve = max(1.0, speed * (cost + 1.0)) + planner.commander.lead_m(speed)
+        notice = planner.commander.notice_s()
+        reserve = max(1.0, speed * (notice + 1.0)) + planner.commander.lead_m(speed)
         if self._remaining_m(planner.pos_local) < reserve:
             return True
         if self.start is None or self.squeezing_at is not None or not self.plan_model:
@@ -537,9 +537,12 @@ class RobustTracker:
             return drift > self.drift_fraction * self.omega_max_rps and since >= self._gap_s(
                 planner
             )
-        if c > level + 0.5 * (soglia - level) and since >= 2.0:
+        # A new stretch rejoins the level over lead_m: judge it by the reading's trend
+        # until it had time to, since every replacement stops Zeno for a round trip or more.
+        settled = since >= max(2.0, self.lead_m / speed)
+        if c > level + 0.5 * (soglia - level) and since >= 2.0 and (c_dot > 0 or settled):
             return True  # halfway from the level to soglia: turn away now
-        if c < self.lost_fraction * level and since >= 2.0:
+        if c < self.lost_fraction * level and since >= 2.0 and (c_dot < 0 or settled):
             return True  # well below the level, on the way to losing the patch: turn back now
         strayed = abs(c - level) > self.level_band * level or abs(
             c_dot

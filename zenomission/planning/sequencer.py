@@ -114,6 +114,11 @@ class Sequencer:
         """Mean vehicle seconds (s) from asking for a list to flying it."""
         return self.stats.mean_latency_s(4 * self.srtt_s)
 
+    def notice_s(self) -> float:
+        """A round trip (s): Zeno stands from the pause to the start whenever the new list is
+        asked for, so asking sooner only throws away the end of the list flown."""
+        return self.srtt_s
+
     def lead_m(self, speed_mps: float) -> float:
         """Zeno flies its list to the last waypoint: no lead needed (m)."""
         return 0.0
@@ -147,6 +152,12 @@ class Sequencer:
     def _step_once(self) -> bool:
         """Send at most one command; True if one was sent."""
         if self.pending is None:
+            return False
+        busy = getattr(self.link, "busy", None)
+        if busy is not None and busy():
+            # The ground station waits for an upload in progress; retries count from its end.
+            if self.last is not None:
+                self.last = (self.last[0], self.last[1], self.t_s, self.last[3])
             return False
         state = self.link.state()
         # Done once our list runs; a short one may already be COMPLETED when next heard.

@@ -7,6 +7,13 @@ itself (RUNNING -> COMPLETED) is reported the same way, and the state is also re
 once a second, as the manager's ``mission_status`` is. Each command, and each report,
 is lost with probability ``loss``, drawn from the run's own generator. So ``simulate``
 charges a chatty planner what a real link charges it.
+
+An upload is one message on ROS (a WaypointList). On MAVLink (``protocol: mavlink``)
+the vehicle drives the mission protocol: it asks for each item in turn, so a list of N
+waypoints reaches it ``rtt_s / 2 + N x rtt_s`` after MISSION_COUNT is sent, and each
+exchange (request and item) that is lost costs the vehicle's re-request time, as the
+``sitl`` stub and ArduPilot do: ``max(1.5 s, 1.5 rtt_s)`` the first time, then
+``max(0.5 s, 1.5 rtt_s)``.
 """
 
 from __future__ import annotations
@@ -23,20 +30,30 @@ from zenomission.sim.vehicle import CommandRefused, Vehicle
 
 #: The state is reported at this period (s) besides every change.
 REPORT_PERIOD_S = 1.0
+#: The vehicle re-requests a lost mission item after this long (s), then RETRY_S, and
+#: never sooner than 1.5 round trips (the ``sitl`` stub's values).
+FIRST_RETRY_S = 1.5
+RETRY_S = 0.5
+#: How an upload travels: one message (ROS) or the MAVLink mission protocol.
+PROTOCOLS = ("ros", "mavlink")
 
 
 @dataclass(frozen=True)
 class LinkModel:
-    """A link's round trip (s, simulated) and the probability that a message is lost."""
+    """A link's round trip (s, simulated), the probability that a message is lost, and
+    how an upload travels (``ros``: one message; ``mavlink``: one exchange per item)."""
 
     rtt_s: float = 0.2
     loss: float = 0.0
+    protocol: str = "ros"
 
     def __post_init__(self) -> None:
         if not (self.rtt_s >= 0 and self.rtt_s <= 60):
             raise ValueError(f"rtt_s is {self.rtt_s!r}: expected 0..60 s")
         if not (0 <= self.loss < 1):
             raise ValueError(f"loss is {self.loss!r}: expected 0 <= loss < 1")
+        if self.protocol not in PROTOCOLS:
+            raise ValueError(f"protocol is {self.protocol!r}: expected one of {PROTOCOLS}")
 
 
 class SimLink:
@@ -63,6 +80,7 @@ class SimLink:
         self._queue: list[tuple[float, int, str, Any]] = []
         self._seq = 0
         self._next_report = 0.0
+        self._busy_until = -float("inf")
         previous = vehicle.on_state
 
         def changed(old: Any, new: Any) -> None:
@@ -76,6 +94,11 @@ class SimLink:
     def state(self) -> str:
         """The mission manager's state as last heard (a round trip late)."""
         return self._seen
+
+    def busy(self) -> bool:
+        """True while a MAVLink upload is in progress: a ground station waits for its
+        acknowledgement before it sends anything else."""
+        return self.now() < self._busy_until
 
     def upload(self, waypoints: Sequence[Waypoint]) -> None:
         """Send a waypoint list (IDLE -> READY at the vehicle)."""
@@ -121,8 +144,26 @@ class SimLink:
         return self.model.loss > 0 and bool(self.rng.random() < self.model.loss)
 
     def _send(self, command: str, *args: Any) -> None:
-        if not self._lost():
+        if command == "upload" and self.model.protocol == "mavlink":
+            t_s = self.now() + self._transfer_s(len(args[0]))
+            self._busy_until = t_s + self.model.rtt_s / 2
+            self._push(t_s, "command", (command, args))
+        elif not self._lost():
             self._push(self.now() + self.model.rtt_s / 2, "command", (command, args))
+
+    def _transfer_s(self, count: int) -> float:
+        """Seconds from MISSION_COUNT sent to the last of ``count`` items at the vehicle."""
+        rtt = self.model.rtt_s
+        t_s = rtt / 2
+        if self._lost():  # MISSION_COUNT: sent again after the same wait
+            t_s += max(FIRST_RETRY_S, 1.5 * rtt)
+        for _ in range(count):
+            retry = max(FIRST_RETRY_S, 1.5 * rtt)
+            while self._lost() or self._lost():  # the request or the item
+                t_s += retry
+                retry = max(RETRY_S, 1.5 * rtt)
+            t_s += rtt
+        return t_s
 
     def _apply(self, t_s: float, command: str, args: tuple[Any, ...]) -> None:
         try:

@@ -14,7 +14,7 @@ Format (``templates/scenarios/*.yaml``)::
     sensor: {std_perc: 0.0026, frequency: 10}   # optional overrides
     faults:                     # optional
       nav_silence: [[300, 5]]   # [start s, duration s]: no navigation messages
-    link: {rtt_s: 0.2, loss: 0.0}   # optional: the mission manager's link (defaults shown)
+    link: {rtt_s: 0.2, loss: 0.0, protocol: ros}   # optional: the mission manager's link (defaults shown)
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ from zenomission.schema import (
     read_latlon,
     read_mapping,
 )
-from zenomission.sim.link import LinkModel
+from zenomission.sim.link import PROTOCOLS, LinkModel
 
 KNOWN = ("name", "start", "seed", "patches", "drift", "sensor", "faults", "link")
 
@@ -306,13 +306,20 @@ def load_scenario(path: str | Path) -> tuple[Scenario | None, tuple[Problem, ...
 
 
 def _link(rd: Reader, value: Any) -> LinkModel | None:
-    """``link: {rtt_s, loss}``: the mission manager's link; None (and an error) if bad."""
+    """``link: {rtt_s, loss, protocol}``: the mission manager's link; None (and an error)
+    if bad."""
     key = "link"
     if not isinstance(value, dict):
-        rd.out.error(rd.line(key), key, f"is {describe(value)}", "{rtt_s: 0.2, loss: 0.0}")
+        rd.out.error(
+            rd.line(key), key, f"is {describe(value)}", "{rtt_s: 0.2, loss: 0.0, protocol: ros}"
+        )
         return None
-    for k in sorted(set(map(str, value)) - {"rtt_s", "loss"}):
-        rd.out.warn(rd.line(key), key, f"unknown key {k!r}, ignored", "rtt_s, loss")
+    for k in sorted(set(map(str, value)) - {"rtt_s", "loss", "protocol"}):
+        rd.out.warn(rd.line(key), key, f"unknown key {k!r}, ignored", "rtt_s, loss, protocol")
+    protocol = value.get("protocol", "ros")
+    if protocol not in PROTOCOLS:
+        rd.out.error(rd.line(key), key, f"protocol is {describe(protocol)}", " or ".join(PROTOCOLS))
+        return None
     rtt = _number_in(
         rd, key, value.get("rtt_s", 0.2), "rtt_s", "a round trip in seconds, 0..60", lo=0.0
     )
@@ -327,7 +334,7 @@ def _link(rd: Reader, value: Any) -> LinkModel | None:
         loss = None
     if rtt is None or loss is None:
         return None
-    return LinkModel(rtt, loss)
+    return LinkModel(rtt, loss, protocol)
 
 
 def require_scenario(path: str | Path) -> tuple[Scenario, tuple[Problem, ...]]:

@@ -1,0 +1,93 @@
+"""The safety guard: no list reaches the vehicle with a waypoint outside the work area,
+whichever tracker asked for it."""
+
+from __future__ import annotations
+
+import math
+
+from hypothesis import given
+from hypothesis import strategies as st
+from shapely.geometry import Point
+
+from conftest import ROOT
+from strategies import convex_quads
+from zenomission.area import WorkArea
+from zenomission.mission import Waypoint
+from zenomission.params import load_params
+from zenomission.planning.guard import INSIDE_M, clamp_into_area
+from zenomission.planning.planner import Fly, Planner, Step
+from zenomission.planning.robust import RobustTracker
+from zenomission.sim.run import simulate
+from zenomission.sim.scenario import require_scenario
+
+
+@given(
+    convex_quads(),
+    st.lists(st.tuples(st.floats(-1.5, 2.5), st.floats(-1.5, 2.5)), min_size=1, max_size=8),
+)
+def test_clamped_waypoints_are_inside_and_inside_ones_are_untouched(
+    quad: tuple[tuple[float, float], ...], uv: list[tuple[float, float]]
+) -> None:
+    area = WorkArea.from_vertices(quad)
+    v = area.vertices_local_m
+    # Points spread over and around the area: v0 + u (v1 - v0) + w (v3 - v0).
+    pts = [v[0] + u * (v[1] - v[0]) + w * (v[3] - v[0]) for u, w in uv]
+    wps = [
+        Waypoint(*area.to_geodetic(p), depth_m=1.0, speed_mps=0.7, name=f"P{i}")
+        for i, p in enumerate(pts)
+    ]
+    safe, moved = clamp_into_area(wps, area)
+    moved_ix = {i for i, _ in moved}
+    assert len(safe) == len(wps)
+    for i, (before, after) in enumerate(zip(wps, safe, strict=True)):
+        q = area.to_local(after.ll)
+        assert area.polygon.distance(Point(q)) <= 0.01, (i, q)
+        assert (after.depth_m, after.speed_mps, after.name) == (1.0, 0.7, f"P{i}")
+        if i not in moved_ix:
+            assert after == before
+        else:
+            # Moved just inside, near where it was (a mitred acute corner moves it a little
+            # further than INSIDE_M along the bisector).
+            outside_m = area.polygon.distance(Point(area.to_local(before.ll)))
+            shift_m = math.dist(area.to_local(before.ll), q)
+            assert outside_m > 0.01 and shift_m <= outside_m + 1.0
+            assert area.distance_to_border_m(*q) >= 0.99 * INSIDE_M
+
+
+class _Reckless(RobustTracker):
+    """A tracker that, once on the patch, asks for a leg 30 m beyond the nearest border."""
+
+    def update(self, planner: Planner) -> Step | None:
+        a, b = planner.pos_local
+        far = [(a + 30.0 * k, b) for k in (1, 2)]  # +a: out through the WP0-WP1 side
+        flying = planner.flying
+        if (
+            planner.phase == "circumnavigate"
+            and flying is not None
+            and not planner.commander.busy
+            and flying.points_local_m[-1] != far[-1]
+        ):
+            return Fly(tuple(far), planner.phase)
+        return super().update(planner)
+
+
+def test_no_tracker_can_send_the_vehicle_out_of_the_area() -> None:
+    scen, _ = require_scenario(ROOT / "tests/data/small/round.yaml")
+    small = load_params(ROOT / "tests/data/small/small.yaml").params
+    assert small is not None
+    result = simulate(small, scen, _Reckless(), max_time_s=400)
+    guarded = [
+        e for _, e in result.event_list if e.startswith("guard: waypoint outside the area, clamped")
+    ]
+    assert guarded, "the reckless legs were not clamped"
+    area = small.area
+    entered = False
+    worst = 0.0
+    for n, e in zip(result.n, result.e, strict=True):
+        a, b = area.frame.ned2local(n, e)
+        d = -area.distance_to_border_m(a, b)
+        entered = entered or d <= 0
+        if entered:
+            worst = max(worst, d)
+    # The vehicle brakes at the clamped waypoint 0.1 m inside: it stays (all but) in.
+    assert worst < 0.5
