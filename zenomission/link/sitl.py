@@ -258,8 +258,8 @@ class SitlVehicle:
     def telemetry(self) -> None:
         """GLOBAL_POSITION_INT and ATTITUDE of the current state."""
         v = self.vehicle
-        lat, lon = self.fast.ned2ll(v.n, v.e)
-        vn, ve = v.speed * math.cos(v.yaw), v.speed * math.sin(v.yaw)
+        lat, lon = self.fast.ned2ll(*self.world.reported_ne_m)
+        vn, ve = v.ground_velocity_ne_mps()
         hdg = int(math.degrees(v.yaw) % 360 * 100)
         self.conn.mav.global_position_int_send(
             self._boot_ms(),

@@ -46,6 +46,10 @@ from shapely.validation import make_valid
 from zenomission.planning.planner import Finished, Fly, Lost, Planner, Step
 from zenomission.route import into
 
+#: A squeeze whose waypoints (clamped into the clearance) lie all nearer than this (m) to
+#: the vehicle makes no progress: it is over.
+SQUEEZE_PROGRESS_M = 1.5
+
 
 def fit_rate(t_s: np.ndarray, c: np.ndarray) -> tuple[float, float]:
     """Least-squares line through (t, c): (value at the last t, slope per second)."""
@@ -578,8 +582,14 @@ class RobustTracker:
                 inner = planner.area.inner(planner.params.border_clearance_m)
                 near = [into(inner, np.asarray(p)) for p in ahead]
                 pts = [(float(q[0]), float(q[1])) for q in near]
-                pts = [p for p in pts if math.dist(p, planner.pos_local) > 0.5] or pts[-1:]
-                return self._planned(planner, pts, 0.0, False, "circumnavigate")
+                reach = max((math.dist(p, planner.pos_local) for p in pts), default=0.0)
+                if reach >= SQUEEZE_PROGRESS_M:
+                    pts = [p for p in pts if math.dist(p, planner.pos_local) > 0.5] or pts[-1:]
+                    return self._planned(planner, pts, 0.0, False, "circumnavigate")
+                # The border blocks the way along the contour (the points clamped into the
+                # clearance are where the vehicle already is): no gap here, the border counts
+                # as reached. Squeezing on would only re-send a waypoint reached at once.
+                self.squeezing_at = -math.inf
         if self.border_hits >= 1 and self.travelled_m - self.border_at_m > 5.0:
             # The arc is covered; back off the border along the track before finishing, so
             # that whatever comes next does not start with a turn towards the border.

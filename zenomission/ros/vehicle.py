@@ -13,7 +13,6 @@ the first command, as ``sitl`` does; header stamps are the node's start time plu
 
 from __future__ import annotations
 
-import math
 import queue
 import time
 from collections.abc import Callable
@@ -64,7 +63,7 @@ def serve(
     nav.header.frame_id = "world"
 
     def publish_nav() -> None:
-        lat, lon = world.fast.ned2ll(vehicle.n, vehicle.e)
+        lat, lon = world.fast.ned2ll(*world.reported_ne_m)
         nav.header.stamp = rospy.Time.from_sec(epoch + world.t_s)
         nav.header.seq += 1
         nav.position.latitude, nav.position.longitude = lat, lon
@@ -72,8 +71,7 @@ def serve(
         nav.orientation.yaw = vehicle.yaw
         q = topics.yaw_quaternion(vehicle.yaw)
         nav.quaternion.w, nav.quaternion.x, nav.quaternion.y, nav.quaternion.z = q
-        nav.ned_speed.x = vehicle.speed * math.cos(vehicle.yaw)
-        nav.ned_speed.y = vehicle.speed * math.sin(vehicle.yaw)
+        nav.ned_speed.x, nav.ned_speed.y = vehicle.ground_velocity_ne_mps()
         nav_pub.publish(nav)
 
     def publish_status() -> None:

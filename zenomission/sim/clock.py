@@ -4,6 +4,11 @@ Navigation instants come at ``NAV_HZ`` and readings at the sensor's frequency, e
 exact multiples of its period, as in :func:`zenomission.sim.run.simulate`; the vehicle
 is integrated between them in steps of at most ``MAX_STEP_S``. ``sitl`` (MAVLink) and
 ``sitl --ros`` drive it to the wall clock times their speed-up.
+
+The scenario's world holds here as in ``simulate``: the current sets the vehicle, the
+navigation the stub publishes is :attr:`StubClock.reported_ne_m` (the true position plus
+the scenario's navigation error), and the sensor samples the true position, with its lag,
+and loses its dropout's share of readings (``on_reading`` is not called for them).
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ import numpy as np
 from zenomission.geo import FastFrame
 from zenomission.params import Params
 from zenomission.sim.field import Field
+from zenomission.sim.navigation import NavErrorModel
 from zenomission.sim.run import MAX_STEP_S, NAV_HZ
 from zenomission.sim.scenario import Scenario
 from zenomission.sim.sensor import Sensor
@@ -29,12 +35,21 @@ class StubClock:
         self.home_ll_deg = scenario.start_ll_deg or params.recovery_ll_deg
         n0, e0 = self.fast.ll2ned(*self.home_ll_deg)
         self.vehicle = Vehicle(self.fast.ll2ned, n0, e0)
+        self.vehicle.current_ne_mps = scenario.current_ne_mps
         self.sensor = Sensor.for_scenario(
             Field.from_scenario(scenario, self.fast),
             scenario,
             params,
             np.random.default_rng(scenario.seed),
+            np.random.default_rng([scenario.seed, 2]),
         )
+        self._nav_error = (
+            NavErrorModel(scenario.nav, np.random.default_rng([scenario.seed, 3]))
+            if scenario.nav.active
+            else None
+        )
+        #: The position the vehicle reports (NED m), updated at each navigation instant.
+        self.reported_ne_m = (n0, e0)
         self.t_s = 0.0
         self._nav_k = 0
         self._sen_k = 0
@@ -59,10 +74,16 @@ class StubClock:
                 self.vehicle.advance(dt)
                 self.t_s += dt
             self.t_s = t_next
+            v = self.vehicle
             if t_nav <= t_sen:  # navigation first when both are due, as in simulate
                 self._nav_k += 1
+                self.reported_ne_m = (v.n, v.e)
+                if self._nav_error is not None:
+                    dn, de = self._nav_error.offset_ne_m(self.t_s)
+                    self.reported_ne_m = (v.n + dn, v.e + de)
                 on_nav()
             if t_sen <= t_nav:
                 self._sen_k += 1
-                v = self.vehicle
-                on_reading(self.sensor.read_percent(v.n, v.e, self.t_s))
+                c = self.sensor.sample(v.n, v.e, self.t_s)
+                if c is not None:
+                    on_reading(c)

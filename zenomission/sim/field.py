@@ -1,21 +1,53 @@
-"""The pollutant field: a sum of rotated Gaussian blobs, capped at 100 percent.
+"""The pollutant field: rotated Gaussian blobs and polygons of any shape, summed and
+capped at 100 percent.
 
 Blob value at a point: ``peak * exp(-0.5 * ((u/s1)^2 + (v/s2)^2))`` with (u, v) the
-metric offset from the centre along the major axis and its perpendicular. Positions
-are NED north, east metres at the work area's origin; every blob drifts with the
-scenario's ``drift`` (m/s north, east).
+metric offset from the centre along the major axis and its perpendicular. Polygon
+value: ``peak / (1 + exp(d / falloff_m))`` with d the signed distance (m) to the
+polygon's boundary, negative inside (half the peak on the boundary; a concave bay or a
+thin filament keeps its shape at the level). Positions are NED north, east metres at
+the work area's origin; every patch drifts with the scenario's ``drift`` (m/s north, east).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
+import shapely
 from numpy.typing import ArrayLike
+from shapely.geometry import LinearRing, Polygon
 
 from zenomission.geo import FastFrame, FloatArray
 from zenomission.sim.scenario import Scenario
+
+
+def _signed_distance(edges: tuple[FloatArray, FloatArray], n_m: float, e_m: float) -> float:
+    """Distance (m) from NED (n, e) to a polygon's boundary, negative inside (even-odd rule):
+    the scalar path, in numpy over the edges (shapely's per-point objects cost more)."""
+    a, d = edges
+    rel_n = n_m - a[:, 0]
+    rel_e = e_m - a[:, 1]
+    seg2 = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]
+    u = np.clip((rel_n * d[:, 0] + rel_e * d[:, 1]) / np.maximum(seg2, 1e-12), 0.0, 1.0)
+    dist = float(np.sqrt(np.min((rel_n - u * d[:, 0]) ** 2 + (rel_e - u * d[:, 1]) ** 2)))
+    # Edges crossing the line n = n_m to the east of the point.
+    crosses = (a[:, 0] > n_m) != (a[:, 0] + d[:, 0] > n_m)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e_cross = a[:, 1] + (n_m - a[:, 0]) / d[:, 0] * d[:, 1]
+    inside = int(np.count_nonzero(crosses & (e_cross > e_m))) % 2 == 1
+    return -dist if inside else dist
+
+
+def _prepared(vertices_ne_m: list[tuple[float, float]]) -> tuple[Polygon, LinearRing]:
+    """A polygon (NED m) and its boundary, prepared for many distance and containment queries."""
+    poly = Polygon(vertices_ne_m)
+    ring = poly.exterior
+    shapely.prepare(poly)
+    shapely.prepare(ring)
+    return poly, ring
 
 
 @dataclass(frozen=True)
@@ -27,6 +59,8 @@ class Field:
     sigmas_m: FloatArray
     headings_rad: FloatArray
     drift_ne_mps: tuple[float, float] = (0.0, 0.0)
+    #: Polygon patches: (polygon in NED (north, east) m, its boundary, peak percent, falloff m).
+    polygons: tuple[tuple[Polygon, LinearRing, float, float], ...] = ()
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, frame: FastFrame) -> Field:
@@ -38,7 +72,26 @@ class Field:
             sigmas_m=np.array([b.sigma_m for b in scenario.patches], dtype=float).reshape(-1, 2),
             headings_rad=np.radians([b.heading_deg for b in scenario.patches]),
             drift_ne_mps=scenario.drift_ne_mps,
+            polygons=tuple(
+                (*_prepared([frame.ll2ned(*v) for v in p.vertices_ll_deg]), p.peak_pct, p.falloff_m)
+                for p in scenario.polygons
+            ),
         )
+
+    def _polygons_at(self, n: FloatArray, e: FloatArray, t: ArrayLike) -> FloatArray:
+        """Sum of the polygon patches (percent) at NED points (arrays), times ``t`` (s)."""
+        total = np.zeros(np.broadcast(n, e).shape)
+        if not self.polygons:
+            return total
+        t = np.asarray(t, dtype=float)
+        pn = np.broadcast_to(n - self.drift_ne_mps[0] * t, total.shape)
+        pe = np.broadcast_to(e - self.drift_ne_mps[1] * t, total.shape)
+        pts = shapely.points(pn, pe)
+        for poly, ring, peak, falloff in self.polygons:
+            d = shapely.distance(ring, pts)
+            d = np.where(shapely.contains_xy(poly, pn, pe), -d, d)
+            total += peak / (1.0 + np.exp(np.clip(d / falloff, -50.0, 50.0)))
+        return total
 
     def centres_at(self, t_s: float) -> FloatArray:
         """Blob centres (K, 2) north/east (m) at time ``t_s`` (s)."""
@@ -56,6 +109,7 @@ class Field:
             u = dn * math.cos(h) + de * math.sin(h)
             v = -dn * math.sin(h) + de * math.cos(h)
             total += peak * np.exp(-0.5 * ((u / s1) ** 2 + (v / s2) ** 2))
+        total += self._polygons_at(n, e, t_s)
         return np.minimum(total, 100.0)
 
     def value_at(self, n_m: float, e_m: float, t_s: float = 0.0) -> float:
@@ -72,7 +126,19 @@ class Field:
             q = u * u + v * v
             if q < 200.0:  # exp(-100) is nothing
                 total += self.peaks_pct[k] * math.exp(-0.5 * q)
+        for k, (_, _, peak, falloff) in enumerate(self.polygons):
+            d = _signed_distance(self._edges[k], n_m - dn0, e_m - de0)
+            total += peak / (1.0 + math.exp(max(-50.0, min(50.0, d / falloff))))
         return float(min(total, 100.0))
+
+    @cached_property
+    def _edges(self) -> list[tuple[FloatArray, FloatArray]]:
+        """Each polygon's edges: start points (m, 2) and their vectors to the next vertex."""
+        out = []
+        for poly, _, _, _ in self.polygons:
+            xy = np.asarray(poly.exterior.coords, dtype=float)
+            out.append((xy[:-1], xy[1:] - xy[:-1]))
+        return out
 
     def value_track(self, n_m: ArrayLike, e_m: ArrayLike, t_s: ArrayLike) -> FloatArray:
         """Concentration (percent) at each (n, e, t) of a track (arrays of one length)."""
@@ -88,4 +154,5 @@ class Field:
             u = dn * math.cos(h) + de * math.sin(h)
             v = -dn * math.sin(h) + de * math.cos(h)
             total += peak * np.exp(-0.5 * ((u / s1) ** 2 + (v / s2) ** 2))
+        total += self._polygons_at(n, e, t)
         return np.minimum(total, 100.0)

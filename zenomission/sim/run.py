@@ -29,6 +29,7 @@ from zenomission.planning.sequencer import Sequencer
 from zenomission.record import LogWriter, RunResult
 from zenomission.sim.field import Field
 from zenomission.sim.link import SimLink
+from zenomission.sim.navigation import NavErrorModel
 from zenomission.sim.scenario import Scenario
 from zenomission.sim.sensor import Sensor
 from zenomission.sim.vehicle import State, Vehicle, VehicleModel
@@ -70,8 +71,17 @@ def simulate(
         n1, e1 = fast.ll2ned(*replay.waypoints[0].ll)
         yaw0 = math.atan2(e1 - e0, n1 - n0)
     vehicle = Vehicle(fast.ll2ned, n0, e0, yaw_rad=yaw0, model=VehicleModel())
+    vehicle.current_ne_mps = scenario.current_ne_mps
+    moving_water = scenario.current_ne_mps != (0.0, 0.0)
     world = Field.from_scenario(scenario, fast)
-    sensor = Sensor.for_scenario(world, scenario, params, rng)
+    # Each kind of draw has its own generator, so that adding one leaves the others alone.
+    sensor = Sensor.for_scenario(world, scenario, params, rng, np.random.default_rng([run_seed, 2]))
+    nav_error = (
+        NavErrorModel(scenario.nav, np.random.default_rng([run_seed, 3]))
+        if scenario.nav.active
+        else None
+    )
+    told: tuple[float, float] | None = None
     result = RunResult(
         params=params, scenario=scenario, tracker=tracker.name, seed=run_seed, field_=world
     )
@@ -125,23 +135,37 @@ def simulate(
             if t_nav <= t_next and t_nav <= t_sen:  # navigation first when both are due
                 nav_k += 1
                 if not silence or not any(s <= t < s + d for s, d in silence):
-                    lat, lon = ned2ll(vehicle.n, vehicle.e)
+                    pn, pe = vehicle.n, vehicle.e
+                    if nav_error is not None:
+                        dn, de = nav_error.offset_ne_m(t)
+                        pn, pe = pn + dn, pe + de
+                        told = (pn, pe)
+                    lat, lon = ned2ll(pn, pe)
+                    speed, course = vehicle.speed, None
+                    if moving_water:  # over ground, as a GPS or a DVL reports it
+                        vn, ve = vehicle.ground_velocity_ne_mps()
+                        speed, course = math.hypot(vn, ve), math.atan2(ve, vn)
                     nav = NavStatus(
                         t,
                         lat,
                         lon,
                         vehicle.depth,
                         vehicle.yaw,
-                        vehicle.speed,
+                        speed,
                         link.state(),
                         vehicle.index,
-                        (vehicle.n, vehicle.e),
+                        (pn, pe),
+                        course,
                     )
                     planner.on_nav(nav)
                 planner.tick(t)
             if t_sen <= t_next and t_sen <= t_nav:
                 sen_k += 1
-                c = sensor.read_percent(vehicle.n, vehicle.e, t)
+                # The sensor samples the water where the vehicle is, not where it says it is.
+                reading = sensor.sample(vehicle.n, vehicle.e, t)
+                if reading is None:  # lost on the way: the planner never hears of it
+                    continue
+                c = reading
                 planner.on_reading(t, c)
                 k = result.add(
                     t,
@@ -152,6 +176,7 @@ def simulate(
                     planner.phase,
                     c,
                     vehicle.index,
+                    told,
                 )
                 if pending:
                     result.attach(k, pending)

@@ -15,6 +15,14 @@ Format (``templates/scenarios/*.yaml``)::
     faults:                     # optional
       nav_silence: [[300, 5]]   # [start s, duration s]: no navigation messages
     link: {rtt_s: 0.2, loss: 0.0, protocol: ros}   # optional: the mission manager's link (defaults shown)
+    current: [0.10, -0.05]      # optional: m/s north, east; the water sets the vehicle
+    nav: {bias_m: [2.0, -1.0], noise_std_m: 0.5, walk_m_per_sqrt_s: 0.02}
+                                # optional: what the vehicle reports, against where it is
+    sensor: {lag_s: 1.5, dropout: 0.01}   # optional: first-order lag (s), readings lost
+    patches:
+      - polygon: [[lat, lon], ...]   # a simple polygon, any shape, not closed
+        peak: 100                    # percent deep inside
+        falloff_m: 3.0               # c = peak / (1 + exp(d / falloff_m)), d signed distance
 """
 
 from __future__ import annotations
@@ -24,6 +32,8 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from shapely.geometry import Polygon
 
 from zenomission.errors import InputError
 from zenomission.schema import (
@@ -38,7 +48,10 @@ from zenomission.schema import (
 )
 from zenomission.sim.link import PROTOCOLS, LinkModel
 
-KNOWN = ("name", "start", "seed", "patches", "drift", "sensor", "faults", "link")
+SENSOR_KEYS = ("std_perc", "frequency", "lag_s", "dropout")
+#: A current faster than this (m/s) is refused: no vehicle this tool plans for holds it.
+MAX_CURRENT_MPS = 1.5
+KNOWN = ("name", "start", "seed", "patches", "drift", "sensor", "faults", "link", "current", "nav")
 
 
 @dataclass(frozen=True)
@@ -49,6 +62,31 @@ class Blob:
     peak_pct: float
     sigma_m: tuple[float, float]
     heading_deg: float = 0.0
+
+
+@dataclass(frozen=True)
+class PolygonPatch:
+    """A patch of any shape: ``peak / (1 + exp(d / falloff_m))`` percent, with d the signed
+    distance (m) to the polygon, negative inside. Vertices (lat, lon deg), not closed."""
+
+    vertices_ll_deg: tuple[LatLon, ...]
+    peak_pct: float
+    falloff_m: float
+
+
+@dataclass(frozen=True)
+class NavError:
+    """What the vehicle reports against where it is: a constant offset (m north, east),
+    white noise on each fix (standard deviation, m) and a random walk (m per sqrt s)."""
+
+    bias_ne_m: tuple[float, float] = (0.0, 0.0)
+    noise_std_m: float = 0.0
+    walk_m_per_sqrt_s: float = 0.0
+
+    @property
+    def active(self) -> bool:
+        """True if the reported position can differ from the true one."""
+        return self.bias_ne_m != (0.0, 0.0) or self.noise_std_m > 0 or self.walk_m_per_sqrt_s > 0
 
 
 @dataclass(frozen=True)
@@ -65,6 +103,13 @@ class Scenario:
     frequency_hz: float | None = None
     nav_silence: tuple[tuple[float, float], ...] = field(default=())
     link: LinkModel = field(default_factory=LinkModel)
+    polygons: tuple[PolygonPatch, ...] = ()
+    #: The water's current (m/s north, east): it sets the vehicle, not the patches.
+    current_ne_mps: tuple[float, float] = (0.0, 0.0)
+    nav: NavError = field(default_factory=NavError)
+    #: The sensor's first-order response time constant (s), and the fraction of readings lost.
+    lag_s: float = 0.0
+    dropout: float = 0.0
 
 
 def _number_in(
@@ -86,6 +131,48 @@ def _number_in(
     return num
 
 
+def _polygon(rd: Reader, index: int, item: dict[str, Any]) -> PolygonPatch | None:
+    """``{polygon: [[lat, lon], ...], peak, falloff_m}``; None (and an error) if bad."""
+    key = "patches"
+    where = f"patch {index + 1}"
+    expected = "a simple polygon: [[lat, lon], ...], at least 3 vertices, not closed"
+    for k in sorted(map(str, set(item) - {"polygon", "peak", "falloff_m"})):
+        rd.out.warn(
+            rd.line(key), key, f"{where}: unknown key {k!r}, ignored", "polygon, peak, falloff_m"
+        )
+    raw = item["polygon"]
+    if not isinstance(raw, list) or len(raw) < 3:
+        rd.out.error(rd.line(key), key, f"{where} polygon is {describe(raw)}", expected)
+        return None
+    vertices: list[LatLon] = []
+    for i, v in enumerate(raw):
+        label = f"patches[{index + 1}].polygon[{i + 1}]"
+        sub = Reader({label: v}, {label: rd.line(key)}, rd.out)
+        ll = read_latlon(sub, label)
+        if ll is None:
+            return None
+        vertices.append(ll)
+    lat0 = sum(v[0] for v in vertices) / len(vertices)
+    k_lon = math.cos(math.radians(lat0))
+    ring = Polygon([(v[1] * k_lon, v[0]) for v in vertices])
+    if not ring.is_valid or ring.area <= 0:
+        why = "crosses itself" if not ring.is_valid else "has no area"
+        rd.out.error(rd.line(key), key, f"{where} polygon {why}", expected)
+        return None
+    peak = _number_in(
+        rd, key, item.get("peak", 100), f"{where} peak", "a percentage in (0, 100]", positive=True
+    )
+    if peak is not None and peak > 100:
+        rd.out.error(rd.line(key), key, f"{where} peak is {peak:g}", "a percentage in (0, 100]")
+        peak = None
+    falloff = _number_in(
+        rd, key, item.get("falloff_m", 3.0), f"{where} falloff_m", "metres, > 0", positive=True
+    )
+    if peak is None or falloff is None:
+        return None
+    return PolygonPatch(tuple(vertices), peak, falloff)
+
+
 def _blob(rd: Reader, index: int, item: Any) -> Blob | None:
     key = "patches"
     where = f"patch {index + 1}"
@@ -94,7 +181,7 @@ def _blob(rd: Reader, index: int, item: Any) -> Blob | None:
             rd.line(key),
             key,
             f"{where} is {describe(item)}",
-            "a mapping with center, peak, sigma, heading_deg",
+            "a mapping with center, peak, sigma, heading_deg (or polygon, peak, falloff_m)",
         )
         return None
     unknown = set(item) - {"center", "peak", "sigma", "heading_deg"}
@@ -182,6 +269,7 @@ def load_scenario(path: str | Path) -> tuple[Scenario | None, tuple[Problem, ...
         out.error(rd.line("seed"), "seed", f"is {describe(seed_raw)}", "a whole number >= 0")
     start = read_latlon(rd, "start") if "start" in raw else None
     patches: list[Blob] = []
+    polygons: list[PolygonPatch] = []
     if "patches" not in raw and "patches" not in refused:
         out.error(0, "patches", "missing", "a list of patches ([] for none)")
     elif "patches" in raw:
@@ -197,6 +285,11 @@ def load_scenario(path: str | Path) -> tuple[Scenario | None, tuple[Problem, ...
             )
         else:
             for i, item in enumerate(items):
+                if isinstance(item, dict) and "polygon" in item:
+                    poly = _polygon(rd, i, item)
+                    if poly is not None:
+                        polygons.append(poly)
+                    continue
                 blob = _blob(rd, i, item)
                 if blob is not None:
                     patches.append(blob)
@@ -206,6 +299,8 @@ def load_scenario(path: str | Path) -> tuple[Scenario | None, tuple[Problem, ...
         else (0.0, 0.0)
     )
     std = freq = None
+    lag: float | None = 0.0
+    dropout: float | None = 0.0
     sensor = raw.get("sensor")
     if sensor is not None:
         if not isinstance(sensor, dict):
@@ -216,13 +311,34 @@ def load_scenario(path: str | Path) -> tuple[Scenario | None, tuple[Problem, ...
                 "{std_perc: ..., frequency: ...}",
             )
         else:
-            for k in sorted(set(map(str, sensor)) - {"std_perc", "frequency"}):
+            for k in sorted(set(map(str, sensor)) - set(SENSOR_KEYS)):
                 out.warn(
                     rd.line("sensor"),
                     "sensor",
                     f"unknown key {k!r}, ignored",
-                    "std_perc, frequency",
+                    ", ".join(SENSOR_KEYS),
                 )
+            if "lag_s" in sensor:
+                lag = _number_in(
+                    rd, "sensor", sensor["lag_s"], "lag_s", ">= 0 s, a time constant", lo=0.0
+                )
+            if "dropout" in sensor:
+                dropout = _number_in(
+                    rd,
+                    "sensor",
+                    sensor["dropout"],
+                    "dropout",
+                    "a fraction, 0 <= dropout < 1",
+                    lo=0.0,
+                )
+                if dropout is not None and dropout >= 1:
+                    out.error(
+                        rd.line("sensor"),
+                        "sensor",
+                        f"dropout is {dropout:g}",
+                        "a fraction, 0 <= dropout < 1",
+                    )
+                    dropout = None
             if "std_perc" in sensor:
                 std = _number_in(
                     rd,
@@ -287,8 +403,31 @@ def load_scenario(path: str | Path) -> tuple[Scenario | None, tuple[Problem, ...
                     elif None not in vals:
                         silence.append((float(vals[0]), float(vals[1])))  # type: ignore[arg-type]
     link = _link(rd, raw.get("link")) if "link" in raw else LinkModel()
+    current = (
+        rd.numbers("current", 2, "[north, east] in metres/second", default=())
+        if "current" in raw
+        else (0.0, 0.0)
+    )
+    if current and math.hypot(*current) > MAX_CURRENT_MPS:
+        out.error(
+            rd.line("current"),
+            "current",
+            f"is {math.hypot(*current):.2f} m/s",
+            f"at most {MAX_CURRENT_MPS:g} m/s (faster water than the vehicles this tool plans for)",
+        )
+    nav = _nav(rd, raw.get("nav")) if "nav" in raw else NavError()
     errors = [p for p in out.problems if p.severity == "error"]
-    if errors or name is None or seed is None or drift is None or link is None:
+    if (
+        errors
+        or name is None
+        or seed is None
+        or drift is None
+        or link is None
+        or not current
+        or nav is None
+        or lag is None
+        or dropout is None
+    ):
         return None, tuple(out.problems)
     scen = Scenario(
         source=file,
@@ -301,8 +440,39 @@ def load_scenario(path: str | Path) -> tuple[Scenario | None, tuple[Problem, ...
         frequency_hz=freq,
         nav_silence=tuple(silence),
         link=link,
+        polygons=tuple(polygons),
+        current_ne_mps=(float(current[0]), float(current[1])),
+        nav=nav,
+        lag_s=float(lag),
+        dropout=float(dropout),
     )
     return scen, tuple(out.problems)
+
+
+def _nav(rd: Reader, value: Any) -> NavError | None:
+    """``nav: {bias_m, noise_std_m, walk_m_per_sqrt_s}``; None (and an error) if bad."""
+    key = "nav"
+    expected = "{bias_m: [north, east], noise_std_m: ..., walk_m_per_sqrt_s: ...}"
+    if not isinstance(value, dict):
+        rd.out.error(rd.line(key), key, f"is {describe(value)}", expected)
+        return None
+    names = ("bias_m", "noise_std_m", "walk_m_per_sqrt_s")
+    for k in sorted(set(map(str, value)) - set(names)):
+        rd.out.warn(rd.line(key), key, f"unknown key {k!r}, ignored", ", ".join(names))
+    bias = value.get("bias_m", [0.0, 0.0])
+    nums = [as_number(b) for b in bias] if isinstance(bias, list) and len(bias) == 2 else None
+    if nums is None or any(b is None or not math.isfinite(b) for b in nums):
+        rd.out.error(rd.line(key), key, f"bias_m is {describe(bias)}", "[north, east] in metres")
+        return None
+    noise = _number_in(
+        rd, key, value.get("noise_std_m", 0.0), "noise_std_m", "metres, >= 0", lo=0.0
+    )
+    walk = _number_in(
+        rd, key, value.get("walk_m_per_sqrt_s", 0.0), "walk_m_per_sqrt_s", "m/sqrt(s), >= 0", lo=0.0
+    )
+    if noise is None or walk is None:
+        return None
+    return NavError((float(nums[0]), float(nums[1])), noise, walk)  # type: ignore[arg-type]
 
 
 def _link(rd: Reader, value: Any) -> LinkModel | None:

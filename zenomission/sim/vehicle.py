@@ -15,6 +15,10 @@ slowly: 20 deg/s); the speed target is the waypoint's speed times ``max(0, cos(e
 (so the vehicle turns on the spot when the waypoint is behind it) and the speed follows
 it with acceleration bounded by ``max_accel_mps2``. A waypoint is reached within
 ``accept_radius_m`` (1 m). Depth follows the waypoint's depth at ``vertical_speed_mps``.
+
+Water that moves (``current_ne_mps``, m/s north, east) sets the vehicle: its velocity
+over ground is its velocity through the water plus the current, in every state (the
+stub has no station keeping: a paused vehicle drifts).
 """
 
 from __future__ import annotations
@@ -97,6 +101,8 @@ class Vehicle:
         self.index = 0
         self.on_reached: Callable[[int], None] | None = None
         self.on_state: Callable[[State, State], None] | None = None
+        #: The water's current (m/s north, east).
+        self.current_ne_mps: tuple[float, float] = (0.0, 0.0)
 
     # --- the mission manager ------------------------------------------------------
     def _go(self, command: str) -> None:
@@ -155,6 +161,13 @@ class Vehicle:
         if self.on_state and old is not self.state:
             self.on_state(old, self.state)
 
+    def ground_velocity_ne_mps(self) -> tuple[float, float]:
+        """Velocity over ground (m/s north, east): through the water plus the current."""
+        return (
+            self.speed * math.cos(self.yaw) + self.current_ne_mps[0],
+            self.speed * math.sin(self.yaw) + self.current_ne_mps[1],
+        )
+
     # --- motion ---------------------------------------------------------------------
     def advance(self, dt_s: float) -> None:
         """Integrate the motion over ``dt_s`` seconds (call with small steps, <= 0.1 s)."""
@@ -183,6 +196,10 @@ class Vehicle:
         if self.speed:
             self.n += self.speed * math.cos(self.yaw) * dt_s
             self.e += self.speed * math.sin(self.yaw) * dt_s
+        cn, ce = self.current_ne_mps
+        if cn or ce:
+            self.n += cn * dt_s
+            self.e += ce * dt_s
         if running:
             tn, te, _ = self.mission[self.index]
             dn, de = tn - self.n, te - self.e

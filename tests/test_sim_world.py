@@ -1,0 +1,176 @@
+"""The simulated world beyond the kind one: patches of any shape, water that moves, a
+navigation that is wrong by metres, a sensor that lags and loses readings."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+
+from conftest import ROOT, run_cli
+from zenomission.geo import FastFrame
+from zenomission.params import Params, load_params
+from zenomission.planning.robust import RobustTracker
+from zenomission.sim.clock import StubClock
+from zenomission.sim.field import Field
+from zenomission.sim.navigation import NavErrorModel
+from zenomission.sim.run import simulate
+from zenomission.sim.scenario import NavError, PolygonPatch, Scenario, require_scenario
+from zenomission.sim.sensor import Sensor
+from zenomission.sim.vehicle import Vehicle
+
+SMALL = ROOT / "tests/data/small/small.yaml"
+#: A concave "C" opening east, about 14 m x 12 m, in the small test area (lat, lon).
+C_SHAPE = (
+    (43.70590, 10.47545),
+    (43.70602, 10.47545),
+    (43.70602, 10.47560),
+    (43.70598, 10.47560),
+    (43.70598, 10.47550),
+    (43.70594, 10.47550),
+    (43.70594, 10.47560),
+    (43.70590, 10.47560),
+)
+
+
+def _small() -> Params:
+    params = load_params(SMALL).params
+    assert params is not None
+    return params
+
+
+def _c_field(params: Params, falloff_m: float = 1.0) -> tuple[Field, FastFrame]:
+    fast = FastFrame(params.area.frame)
+    scen = Scenario("", "c", 0, (), polygons=(PolygonPatch(C_SHAPE, 100.0, falloff_m),))
+    return Field.from_scenario(scen, fast), fast
+
+
+def test_a_polygon_patch_is_half_its_peak_on_the_boundary_and_keeps_its_bay() -> None:
+    params = _small()
+    world, fast = _c_field(params)
+    ne = np.array([fast.ll2ned(*v) for v in C_SHAPE])
+    # On every vertex and edge midpoint: peak / 2.
+    mids = 0.5 * (ne + np.roll(ne, -1, axis=0))
+    for n, e in np.vstack([ne, mids]):
+        assert abs(world.value_at(n, e) - 50.0) < 1e-6
+    # Deep in the C's back (3 m in from the west side): nearly the peak.
+    n_back, e_back = fast.ll2ned(43.70596, 10.47547)
+    assert world.value_at(n_back, e_back) > 80.0
+    # In the bay (inside the convex hull, outside the polygon): low, the bay is kept.
+    n_bay, e_bay = fast.ll2ned(43.70596, 10.47557)
+    assert world.value_at(n_bay, e_bay) < 20.0
+
+
+@given(st.floats(-40, 40), st.floats(-40, 40), st.floats(0, 300))
+def test_polygon_scalar_and_vectorised_values_agree(n: float, e: float, t: float) -> None:
+    params = _small()
+    world, _ = _c_field(params, 2.0)
+    drifting = dataclasses.replace(world, drift_ne_mps=(0.02, -0.01))
+    for f in (world, drifting):
+        scalar = f.value_at(n, e, t)
+        assert abs(scalar - float(f.value(np.array([n]), np.array([e]), t)[0])) < 1e-9
+        assert abs(scalar - float(f.value_track([n], [e], [t])[0])) < 1e-9
+
+
+def test_the_current_sets_a_vehicle_that_stands_and_one_that_flies() -> None:
+    still = Vehicle(lambda la, lo: (la, lo), 0.0, 0.0)
+    still.current_ne_mps = (0.1, -0.05)
+    for _ in range(100):
+        still.advance(0.1)
+    assert math.isclose(still.n, 1.0, abs_tol=1e-9) and math.isclose(still.e, -0.5, abs_tol=1e-9)
+    assert still.ground_velocity_ne_mps() == (0.1, -0.05)
+
+
+def test_the_navigation_error_is_a_bias_a_walk_and_noise_from_its_own_seed() -> None:
+    error = NavError((2.0, -1.0), noise_std_m=0.5, walk_m_per_sqrt_s=0.02)
+    a = NavErrorModel(error, np.random.default_rng(5))
+    b = NavErrorModel(error, np.random.default_rng(5))
+    offsets = np.array([a.offset_ne_m(0.1 * k) for k in range(20000)])
+    assert np.array_equal(offsets, [b.offset_ne_m(0.1 * k) for k in range(20000)])
+    # Over 2000 s the walk wanders about 0.02 * sqrt(2000) = 0.9 m per axis.
+    assert np.allclose(offsets.mean(axis=0), (2.0, -1.0), atol=1.5)
+    # White noise: consecutive fixes differ by about sqrt(2) x 0.5 m per axis.
+    step_std = np.diff(offsets, axis=0).std(axis=0)
+    assert np.all(np.abs(step_std - math.sqrt(2) * 0.5) < 0.03)
+    bias_only = NavErrorModel(NavError((2.0, -1.0)), np.random.default_rng(5))
+    assert bias_only.offset_ne_m(3.0) == (2.0, -1.0)
+
+
+def test_the_sensor_lags_by_its_time_constant_and_loses_its_dropout() -> None:
+    params = _small()
+    world, fast = _c_field(params, 0.5)
+    inside, outside = fast.ll2ned(43.70596, 10.47547), (-100.0, -100.0)
+    scen = Scenario("", "s", 0, (), std_perc=0.0, lag_s=1.5, dropout=0.2)
+    sensor = Sensor.for_scenario(
+        world, scen, params, np.random.default_rng(1), np.random.default_rng(2)
+    )
+    final = world.value_at(*inside)
+    got: list[float | None] = [sensor.sample(*outside, 0.0)]
+    got += [sensor.sample(*inside, 0.1 * k) for k in range(1, 301)]
+    # A step from 0: 1 - 1/e of the way after one time constant (15 samples at 10 Hz).
+    sensor_b = Sensor.for_scenario(world, scen, params, np.random.default_rng(1), None)
+    sensor_b.sample(*outside, 0.0)
+    values = [sensor_b.read_percent(*inside, 0.1 * k) for k in range(1, 301)]
+    assert abs(values[14] / final - (1 - math.exp(-1))) < 0.01
+    assert abs(values[-1] - final) < 0.01
+    lost = sum(v is None for v in got)
+    assert 40 <= lost <= 80  # 20 % of 301
+
+
+def test_simulate_logs_the_true_path_and_what_the_planner_was_told(tmp_path: Path) -> None:
+    params = _small()
+    scen, _ = require_scenario(ROOT / "tests/data/small/round.yaml")
+    world = dataclasses.replace(
+        scen,
+        nav=NavError((2.0, -1.0), 0.2, 0.0),
+        current_ne_mps=(0.05, 0.0),
+        lag_s=0.5,
+        dropout=0.05,
+    )
+    result = simulate(params, world, RobustTracker(), max_time_s=120)
+    told = np.column_stack([result.nav_n, result.nav_e])
+    true = np.column_stack([result.n, result.e])
+    assert len(told) == len(true) > 0
+    offset = (told - true)[10:]
+    assert np.allclose(offset.mean(axis=0), (2.0, -1.0), atol=0.1)
+    lines = list(result.log_lines())
+    first = json.loads(lines[5])
+    assert {"lat", "lon", "nav_lat", "nav_lon"} <= set(first)
+    # About 5 % of the 1200 readings lost: fewer records than sensor instants.
+    assert 1080 <= len(result.t) <= 1170
+    again = simulate(params, world, RobustTracker(), max_time_s=120)
+    assert list(again.log_lines()) == lines
+
+
+def test_the_served_stub_reports_the_erroneous_position_and_samples_the_true_one() -> None:
+    params = _small()
+    scen, _ = require_scenario(ROOT / "tests/data/small/round.yaml")
+    clock = StubClock(params, dataclasses.replace(scen, nav=NavError((3.0, 0.0))))
+    told: list[tuple[float, float]] = []
+    clock.advance_to(1.0, lambda: told.append(clock.reported_ne_m), lambda c: None)
+    v = clock.vehicle
+    assert told and all(math.isclose(n - v.n, 3.0) and e == v.e for n, e in told)
+
+
+def test_a_concave_patch_scenario_runs_from_the_cli(tmp_path: Path) -> None:
+    scen = tmp_path / "c.yaml"
+    poly = ", ".join(f"[{la}, {lo}]" for la, lo in C_SHAPE)
+    scen.write_text(
+        "seed: 3\ncurrent: [0.02, 0.01]\n"
+        "nav: {bias_m: [0.5, 0.0], noise_std_m: 0.1}\n"
+        "sensor: {lag_s: 0.5, dropout: 0.01}\n"
+        f"patches:\n  - polygon: [{poly}]\n    peak: 100\n    falloff_m: 1.0\n"
+    )
+    log = tmp_path / "run.jsonl"
+    proc = run_cli(
+        "simulate", str(SMALL), "--scenario", str(scen), "--log", str(log), "--max-time", "300"
+    )
+    assert proc.returncode in (0, 1), proc.stderr
+    assert "Traceback" not in proc.stderr
+    records = [json.loads(line) for line in log.read_text().splitlines()]
+    assert records and all("nav_lat" in r for r in records[1:])
