@@ -140,15 +140,19 @@ def test_mission_time_is_not_the_boot_clock_and_the_time_limit_sends_it_home(
     port = free_port()
     with sitl(port, "--boot-s", "10800", speedup="20", params=SMALL, scenario=SMALL_ROUND):
         proc = fly(port, tmp_path, "--max-time", "60")
-    # A vehicle that booted 3 h ago starts its mission at t = 0, and the limit ends it.
+    # A vehicle that booted 3 h ago starts its mission at t = 0, and the limit ends it:
+    # the planner heads home in time to be back by then (or is stopped at it).
     assert proc.returncode == 1, proc.stderr
-    assert "--max-time 60 s reached" in proc.stderr
+    assert "--max-time 60 s" in proc.stderr
     recs = read_log(tmp_path / "fly.jsonl")
-    assert recs[0]["t"] < 1.0 and 55.0 <= recs[-1]["t"] <= 70.0
+    assert recs[0]["t"] < 1.0 and 10.0 <= recs[-1]["t"] <= 70.0
     events = [r["event"] for r in recs if "event" in r]
-    limit = next(k for k, e in enumerate(events) if "time limit" in e)
+    limit = next(k for k, e in enumerate(events) if "time budget" in e or "time limit" in e)
     assert any("upload" in e for e in events[limit:]), "the return was not sent"
-    assert summary_of(tmp_path)["stopped"].startswith("--max-time 60 s reached")
+    stopped = summary_of(tmp_path)["stopped"]
+    assert stopped.startswith(
+        ("--max-time 60 s reached", "cut short by the time budget (--max-time 60 s)")
+    )
 
 
 def test_a_vehicle_that_refuses_everything_is_given_up_within_a_minute(tmp_path: Path) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import pytest
@@ -41,6 +42,10 @@ BAD_FILES = {
     "control_mode_bad.yaml": "control_mode",
     "recovery_outside.yaml": "recovery",
     "clearance_too_large.yaml": "border_clearance",
+    "turn_rate_zero.yaml": "turn_rate_deg_s",
+    "nav_uncertainty_negative.yaml": "nav_uncertainty_m",
+    "max_mission_short.yaml": "max_mission_s",
+    "accel_text.yaml": "accel_mps2",
 }
 
 
@@ -154,3 +159,36 @@ def test_missing_file_and_folder() -> None:
     assert proc.returncode == 1 and "no such file" in proc.stderr and "Traceback" not in proc.stderr
     proc = run_cli("validate", "templates")
     assert proc.returncode in (1, 2) and "Traceback" not in proc.stderr
+
+
+def test_validate_warns_when_the_scenario_navigation_is_worse_than_the_clearance_allows(
+    tmp_path: Path,
+) -> None:
+    scen = tmp_path / "gps.yaml"
+    scen.write_text("seed: 1\npatches: []\nnav: {bias_m: [2.0, -1.0], noise_std_m: 0.5}\n")
+    proc = run_cli("validate", "templates/laghetti_campo.yaml", "--scenario", str(scen))
+    assert proc.returncode == 0, proc.stderr
+    assert "nav_uncertainty_m: warning: 0 m is less than the navigation error" in proc.stderr
+    assert "nav_uncertainty_m: 3.3 or more" in proc.stderr  # 2.24 + 2 x 0.5
+    params = tmp_path / "p.yaml"
+    params.write_text(
+        (ROOT / "templates/laghetti_campo.yaml").read_text() + "nav_uncertainty_m: 3.5\n"
+    )
+    ok = run_cli("validate", str(params), "--scenario", str(scen))
+    assert ok.returncode == 0 and "nav_uncertainty_m" not in ok.stderr, ok.stderr
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("seed: -1\npatches: []\n")
+    bad = run_cli("validate", str(params), "--scenario", str(broken))
+    assert bad.returncode == 1 and f"{broken}:1: seed:" in bad.stderr, bad.stderr
+
+
+def test_the_envelope_and_the_navigation_uncertainty_are_typed_params() -> None:
+    params = load_params(ROOT / "templates/laghetti_campo.yaml").params
+    assert params is not None
+    assert (params.nav_uncertainty_m, params.turn_rate_deg_s, params.accel_mps2) == (
+        0.0,
+        20.0,
+        0.25,
+    )
+    assert params.max_mission_s is None and params.clearance_m == params.border_clearance_m
+    assert abs(params.turn_radius_m - 0.5 / math.radians(20.0)) < 1e-12

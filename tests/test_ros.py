@@ -246,7 +246,7 @@ def test_with_a_scenario_the_node_is_its_own_sensing_team(
             timeout_s=120,
         )
     # Cut short on purpose: the time limit sends the vehicle home and is exit 1.
-    assert node.returncode == 1 and "--max-time 150 s reached" in node.stderr, node.stderr
+    assert node.returncode == 1 and "--max-time 150 s" in node.stderr, node.stderr
     recs = [json.loads(line) for line in log.read_text().splitlines()]
     events = " ".join(r.get("event", "") for r in recs)
     assert "patch detected" in events
@@ -275,6 +275,6 @@ def test_the_mapping_teams_maps_replace_the_nodes_own(
             )
     finally:
         stop(mapper)
-    assert node.returncode == 1 and "--max-time 60 s reached" in node.stderr, node.stderr
+    assert node.returncode == 1 and "--max-time 60 s" in node.stderr, node.stderr
     events = [r["event"] for r in map(json.loads, log.read_text().splitlines()) if "event" in r]
     assert any("maps: using the mapping team's" in e for e in events), events

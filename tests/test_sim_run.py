@@ -19,6 +19,21 @@ from zenomission.sim.score import summary
 SCENARIOS = ROOT / "templates" / "scenarios"
 
 
+def test_a_time_budget_brings_the_vehicle_home_before_it_runs_out(lake: Params) -> None:
+    scen, _ = require_scenario(SCENARIOS / "round.yaml")
+    budget = dataclasses.replace(lake, max_mission_s=900.0)
+    result = simulate(budget, scen, RobustTracker())
+    doc = summary(result)
+    # Home (at the recovery point) before the budget, and the summary says it was cut short.
+    assert doc["duration_s"] <= 900.0 and result.planner is not None
+    assert result.planner.phase == "done" and doc["score"]["final_distance_to_recovery_m"] < 3.0
+    assert doc["cut_short"].startswith("time budget (max_mission_s 900 s): headed home at")
+    assert result.stopped is not None and result.stopped.startswith("cut short")
+    assert 0.05 < doc["unexplored_fraction"] < 0.95
+    # No budget: the whole mission, past 900 s.
+    assert summary(simulate(lake, scen, RobustTracker()))["duration_s"] > 2000
+
+
 def test_every_bundled_scenario_loads() -> None:
     files = sorted(SCENARIOS.glob("*.yaml"))
     assert len(files) >= 6
@@ -89,11 +104,14 @@ def test_same_seed_same_bytes_other_seed_other_bytes(tmp_path: Path) -> None:
             "--max-time",
             "300",
         )
-        # Cut short by the time limit: exit 1, the vehicle sent home, the log kept whole.
+        # Cut short by the time limit: the vehicle sent home in time to be back by then,
+        # exit 1, the log kept whole.
         assert proc.returncode == 1, proc.stderr
-        assert "--max-time 300 s reached" in proc.stderr
+        assert "cut short by the time budget (--max-time 300 s)" in proc.stderr
         logs.append(log.read_bytes())
-        assert "time limit: --max-time 300 s reached: sending the vehicle home" in log.read_text()
+        recs = [json.loads(line) for line in log.read_text().splitlines()]
+        assert "time budget (--max-time 300 s): headed home" in log.read_text()
+        assert recs[-1]["t"] <= 300.0 and recs[-1]["phase"] == "done"
         assert not (tmp_path / f"{name}.jsonl.part").exists()
     assert logs[0] == logs[1]
     assert logs[0] != logs[2]

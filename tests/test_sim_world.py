@@ -132,7 +132,7 @@ def test_simulate_logs_the_true_path_and_what_the_planner_was_told(tmp_path: Pat
         lag_s=0.5,
         dropout=0.05,
     )
-    result = simulate(params, world, RobustTracker(), max_time_s=120)
+    result = simulate(params, world, RobustTracker(), max_time_s=300)
     told = np.column_stack([result.nav_n, result.nav_e])
     true = np.column_stack([result.n, result.e])
     assert len(told) == len(true) > 0
@@ -141,9 +141,10 @@ def test_simulate_logs_the_true_path_and_what_the_planner_was_told(tmp_path: Pat
     lines = list(result.log_lines())
     first = json.loads(lines[5])
     assert {"lat", "lon", "nav_lat", "nav_lon"} <= set(first)
-    # About 5 % of the 1200 readings lost: fewer records than sensor instants.
-    assert 1080 <= len(result.t) <= 1170
-    again = simulate(params, world, RobustTracker(), max_time_s=120)
+    # About 5 % of the readings lost: fewer records than sensor instants (10 Hz).
+    instants = round(result.t[-1] * 10) + 1
+    assert instants > 1000 and 0.92 <= len(result.t) / instants <= 0.98
+    again = simulate(params, world, RobustTracker(), max_time_s=300)
     assert list(again.log_lines()) == lines
 
 

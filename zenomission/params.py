@@ -10,6 +10,7 @@ file is usable. YAML is read with PyYAML's safe loader only; tags such as
 from __future__ import annotations
 
 import difflib
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -56,6 +57,10 @@ OPTIONAL_DEFAULTS: dict[str, Any] = {
     "altitude": 0.0,
     "recovery": None,  # default: WP0 (canonical)
     "border_clearance": 1.0,
+    "nav_uncertainty_m": 0.0,
+    "turn_rate_deg_s": 20.0,
+    "accel_mps2": 0.25,
+    "max_mission_s": None,  # default: no budget but the run's --max-time
 }
 CONTROL_MODES = ("depth", "altitude")
 KNOWN_KEYS = (*REQUIRED_KEYS, *OPTIONAL_DEFAULTS)
@@ -86,10 +91,28 @@ class Params:
     altitude_m: float = 0.0
     recovery_ll_deg: LatLon = (0.0, 0.0)
     border_clearance_m: float = 1.0
+    #: How wrong (m) the vehicle's position may be: kept from the border on top of the clearance.
+    nav_uncertainty_m: float = 0.0
+    #: The vehicle's envelope: its turn rate (deg/s) and acceleration (m/s^2).
+    turn_rate_deg_s: float = 20.0
+    accel_mps2: float = 0.25
+    #: The mission's time budget (s): the planner heads home in time to be there by then.
+    max_mission_s: float | None = None
     area: WorkArea = field(init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "area", WorkArea.from_vertices(self.vertices_ll_deg, self.cell_m))
+
+    @property
+    def clearance_m(self) -> float:
+        """What the planner keeps from the border (m): the clearance plus the navigation
+        uncertainty (a vehicle that may be 2 m off keeps 2 m more)."""
+        return self.border_clearance_m + self.nav_uncertainty_m
+
+    @property
+    def turn_radius_m(self) -> float:
+        """The vehicle's turning radius at cruise speed (m): speed / turn rate."""
+        return self.speed_mps / math.radians(self.turn_rate_deg_s)
 
 
 @dataclass(frozen=True)
@@ -273,6 +296,24 @@ def _validate(
         out.error(rd.line("border_clearance"), "border_clearance", f"is {clearance:g}", ">= 0 m")
         clearance = None
 
+    nav_unc = _optional(
+        rd, "nav_uncertainty_m", "metres the position may be wrong, >= 0", lo=0.0, hi=50.0
+    )
+    turn_rate = _optional(
+        rd,
+        "turn_rate_deg_s",
+        "the vehicle's turn rate in deg/s, > 0",
+        lo=0.0,
+        hi=360.0,
+        open_lo=True,
+    )
+    accel = _optional(
+        rd, "accel_mps2", "the vehicle's acceleration in m/s^2, > 0", lo=0.0, hi=10.0, open_lo=True
+    )
+    budget = _optional(
+        rd, "max_mission_s", "the mission's time budget in seconds, > 60", lo=60.0, hi=1e6
+    )
+
     vertices = _read_vertices(rd, out, refused)
     recovery: LatLon | None = None
     if "recovery" in raw and "recovery" not in refused:
@@ -314,7 +355,12 @@ def _validate(
         mode,
         clearance,
         recovery,
+        nav_unc,
+        turn_rate,
+        accel,
     )
+    if "max_mission_s" in raw and budget is None:
+        return None
     if any(v is None for v in values) or any(
         p.severity == "error" and p.code != ORDER_CODE for p in out.problems
     ):
@@ -341,7 +387,34 @@ def _validate(
         altitude_m=altitude,
         recovery_ll_deg=recovery,
         border_clearance_m=clearance,
+        nav_uncertainty_m=float(nav_unc),  # type: ignore[arg-type]
+        turn_rate_deg_s=float(turn_rate),  # type: ignore[arg-type]
+        accel_mps2=float(accel),  # type: ignore[arg-type]
+        max_mission_s=budget,
     )
+
+
+def _optional(
+    rd: Reader,
+    key: str,
+    expected: str,
+    lo: float,
+    hi: float,
+    open_lo: bool = False,
+) -> float | None:
+    """An optional number in [lo, hi] (``(lo, hi]`` with ``open_lo``): its default if absent,
+    None (and an error naming the key and line) if bad."""
+    value = (
+        rd.number(key, expected, OPTIONAL_DEFAULTS[key])
+        if key in rd.raw
+        else OPTIONAL_DEFAULTS[key]
+    )
+    if value is None:
+        return None
+    if value < lo or (open_lo and value <= lo) or value > hi:
+        rd.out.error(rd.line(key), key, f"is {value:g}", f"{expected}, at most {hi:g}")
+        return None
+    return float(value)
 
 
 def _read_vertices(

@@ -98,7 +98,7 @@ def command(
     params = load_or_exit(params_file, allow_order=True)
     scen = None
     if scenario_file:
-        scen = load_scenario_or_exit(scenario_file)
+        scen = load_scenario_or_exit(scenario_file, params)
     options = FlyOptions(
         autopilot=autopilot,
         max_time_s=max_time_s,

@@ -254,12 +254,21 @@ master_option = click.option(
 )
 
 
-def load_scenario_or_exit(path: str) -> Scenario:
-    """Load a scenario file for a command, printing every problem; exit 1 if unusable."""
-    from zenomission.sim.scenario import load_scenario
+#: The horizon (s) of a navigation error's random walk when no time budget is set: an hour.
+NAV_HORIZON_S = 3600.0
+
+
+def load_scenario_or_exit(path: str, params: Params | None = None) -> Scenario:
+    """Load a scenario file for a command, printing every problem; exit 1 if unusable.
+    With ``params``, also warn when the scenario's navigation error exceeds what the
+    parameter file's ``nav_uncertainty_m`` allows for."""
+    from zenomission.sim.scenario import load_scenario, nav_warnings
 
     scen, problems = load_scenario(path)
     print_problems(problems)
     if scen is None:
         sys.exit(1)
+    if params is not None:
+        horizon = params.max_mission_s or NAV_HORIZON_S
+        print_problems(nav_warnings(scen, params.source, params.nav_uncertainty_m, horizon))
     return scen

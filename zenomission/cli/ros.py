@@ -68,7 +68,7 @@ def command(
 
     check_outputs([log_file, summary_file, bag_file], force)
     params = load_or_exit(params_file, allow_order=True)
-    scen = load_scenario_or_exit(scenario_file) if scenario_file else None
+    scen = load_scenario_or_exit(scenario_file, params) if scenario_file else None
 
     def say(text: str) -> None:
         err_console.print(text, markup=False, highlight=False)

@@ -98,7 +98,7 @@ def command(
 
     check_outputs([log_file, summary_file, plot_file], force)
     params = load_or_exit(params_file, allow_order=True)
-    scen = load_scenario_or_exit(scenario_file)
+    scen = load_scenario_or_exit(scenario_file, params)
     replay = None
     if mission_file:
         from zenomission.export.readers import read_plan

@@ -136,7 +136,7 @@ def command(
       zenomission sitl --ros templates/laghetti_campo.yaml --scenario templates/scenarios/round.yaml
     """
     params = load_or_exit(params_file, allow_order=True)
-    scen = load_scenario_or_exit(scenario_file)
+    scen = load_scenario_or_exit(scenario_file, params)
 
     def log(text: str) -> None:
         err_console.print(text, markup=False, highlight=False)

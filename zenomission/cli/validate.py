@@ -9,9 +9,17 @@ from typing import Any
 import click
 
 from zenomission.cli.console import console, duration_text, figures_table, print_problems
-from zenomission.cli.options import force_option, params_argument, plot_option
+from zenomission.cli.options import (
+    NAV_HORIZON_S,
+    force_option,
+    params_argument,
+    plot_option,
+    scenario_option,
+)
 from zenomission.params import Params, load_params
 from zenomission.patterns import plan_exploration
+from zenomission.schema import Problem
+from zenomission.sim.scenario import load_scenario, nav_warnings
 from zenomission.summary import area_figures, mission_figures
 
 
@@ -42,7 +50,17 @@ def exploration_figures(params: Params) -> dict[str, Any]:
 @click.option(
     "--json", "as_json", is_flag=True, help="Print one JSON object (problems, warnings, figures)."
 )
-def command(params_file: str, as_json: bool, plot_file: str | None, force: bool) -> None:
+@scenario_option(
+    required=False,
+    help_text="Also check the parameters against a scenario (its navigation error).",
+)
+def command(
+    params_file: str,
+    as_json: bool,
+    plot_file: str | None,
+    force: bool,
+    scenario_file: str | None,
+) -> None:
     """Check a parameter file: keys, values, and the work area's geometry and vertex order.
 
     Exit status 0 when the file is usable (warnings allowed), 1 when it is not. Every
@@ -54,9 +72,20 @@ def command(params_file: str, as_json: bool, plot_file: str | None, force: bool)
     Example:
       zenomission validate templates/laghetti_campo.yaml
       zenomission validate my_lake.yaml --json
+      zenomission validate my_lake.yaml --scenario templates/scenarios/real_water.yaml
     """
     result = load_params(params_file)
     errors = result.errors()
+    extra: list[Problem] = []
+    if scenario_file is not None:
+        scen, scen_problems = load_scenario(scenario_file)
+        extra += scen_problems
+        if scen is None:
+            errors += [p for p in scen_problems if p.severity == "error"]
+        elif result.params is not None:
+            horizon = result.params.max_mission_s or NAV_HORIZON_S
+            extra += nav_warnings(scen, params_file, result.params.nav_uncertainty_m, horizon)
+    warnings = result.warnings() + [p for p in extra if p.severity == "warning"]
     if plot_file and result.params is not None:
         from zenomission.cli.plan import write_plot
 
@@ -82,12 +111,13 @@ def command(params_file: str, as_json: bool, plot_file: str | None, force: bool)
             "file": params_file,
             "ok": not errors,
             "problems": [p.as_dict() for p in errors],
-            "warnings": [p.as_dict() for p in result.warnings()],
+            "warnings": [p.as_dict() for p in warnings],
             "figures": figures,
         }
         click.echo(json.dumps(doc, indent=2))
         sys.exit(1 if errors else 0)
     print_problems(result.problems)
+    print_problems(extra)
     if errors:
         click.echo(f"{params_file}: {len(errors)} problem(s); not usable", err=True)
         sys.exit(1)
@@ -106,7 +136,4 @@ def command(params_file: str, as_json: bool, plot_file: str | None, force: bool)
         ("duration", f"{duration_text(tlo)} - {duration_text(thi)} at {f['speed_mps']:g} m/s"),
     ]
     figures_table(f"{params_file}: OK", rows)
-    console.print(
-        f"{params_file}: usable"
-        + (f" ({len(result.warnings())} warning(s))" if result.warnings() else "")
-    )
+    console.print(f"{params_file}: usable" + (f" ({len(warnings)} warning(s))" if warnings else ""))

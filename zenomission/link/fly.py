@@ -205,6 +205,7 @@ def fly(
     session: Session | None = None
     session = Session(params, tracker, make_commander, scenario, name="mavlink", writer=writer)
     planner = session.planner
+    planner.set_budget(opts.max_time_s, f"--max-time {opts.max_time_s:g} s")
     commander = session.commander
 
     def handle(msg: Any) -> None:

@@ -200,4 +200,6 @@ class Session:
         if self._pending and r.t:
             r.attach(len(r.t) - 1, self._pending)
             self._pending.clear()
+        if r.stopped is None and self.planner.cut_short is not None:
+            r.stopped = f"cut short by the {self.planner.cut_short}"
         return r

@@ -60,7 +60,7 @@ def backup(params: Params, start_ll_deg: LatLon, patch: Polygon, margin_m: float
     if not margin_m >= 0 or not math.isfinite(margin_m):
         raise PlanningError(f"--margin {margin_m}: must be a number of metres >= 0")
     area = params.area
-    free = area.inner(params.border_clearance_m)
+    free = area.inner(params.clearance_m)
     if free.is_empty or free.area <= 0:
         raise PlanningError(
             f"border_clearance {params.border_clearance_m:g} m leaves nothing of the work area"

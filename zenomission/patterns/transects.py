@@ -80,7 +80,7 @@ def transects(params: Params, start_ll_deg: LatLon, spacing_m: float | None = No
     if not spacing > 0 or not math.isfinite(spacing):
         raise PlanningError(f"--spacing {spacing_m}: must be a positive number of metres")
     area = params.area
-    region = area.inner(params.border_clearance_m)
+    region = area.inner(params.clearance_m)
     if region.is_empty or region.area <= 0:
         raise PlanningError(
             f"border_clearance {params.border_clearance_m:g} m leaves nothing of the work area to cover"

@@ -56,6 +56,10 @@ BACK_INSIDE_M = 1.5
 #: wide clearance for a vehicle that overshoots (a boat) gets its hold point further in.
 HOLD_INSIDE_M = 0.3
 HOLD_INSIDE_FRACTION = 0.3
+#: Heading home on a time budget: the way home is taken as RETURN_DETOUR x the straight
+#: distance (routes round patches and along the clearance), plus RETURN_RESERVE_S (s).
+RETURN_DETOUR = 1.4
+RETURN_RESERVE_S = 30.0
 
 
 @dataclass(frozen=True)
@@ -140,6 +144,14 @@ class Planner:
         replay: Sequence[Waypoint] | None = None,
     ) -> None:
         self.params = params
+        #: The mission's time budget (s): the planner heads home in time to arrive by then.
+        #: ``budget_label`` says where it comes from (the parameter, or a run's --max-time).
+        self.budget_s: float | None = params.max_mission_s
+        self.budget_label = (
+            f"max_mission_s {params.max_mission_s:g} s" if params.max_mission_s else ""
+        )
+        #: Why the mission was cut short (the budget), None while it was not.
+        self.cut_short: str | None = None
         self.area = params.area
         self.fast = FastFrame(params.area.frame)
         self.tracker = tracker
@@ -313,10 +325,11 @@ class Planner:
             # A tracker that keeps off the border keeps the border clearance too.
             inset = self.tracker.exploration_inset_m
             if inset > 0:
-                inset = max(inset, self.params.border_clearance_m)
+                inset = max(inset, self.params.clearance_m)
             self.exploration = clessidra_rombo(self.params, start, inset_m=inset).waypoints
             self.commander.replace(self.exploration)
             self.event(f"exploration: clessidra-rombo from {self.exploration[0].name}")
+        self._check_budget()
         self.commander.step(t_s)
         if getattr(self.commander, "stalled", False):
             self._resync()
@@ -324,6 +337,41 @@ class Planner:
         if not self.commander.completed:
             return
         self._mission_completed()
+
+    def set_budget(self, limit_s: float, label: str) -> None:
+        """A run's own time limit (s): the budget becomes the tighter of it and the
+        parameter file's ``max_mission_s``."""
+        if self.budget_s is None or limit_s < self.budget_s:
+            self.budget_s = limit_s
+            self.budget_label = label
+
+    def unexplored_fraction(self) -> float:
+        """Fraction (0..1) of the work area's cells that no reading has covered yet."""
+        inside = self.maps.inside
+        total = int(inside.sum())
+        return float((~(self.maps.weight > 0) & inside).sum() / total) if total else 0.0
+
+    def _check_budget(self) -> None:
+        """Head home when the time left is what the way home takes (see RETURN_DETOUR)."""
+        if self.budget_s is None or self.cut_short is not None or self.phase in ("return", "done"):
+            return
+        rec = self.area.to_local(self.params.recovery_ll_deg)
+        home_s = (
+            RETURN_DETOUR
+            * math.dist(self.pos_local, (float(rec[0]), float(rec[1])))
+            / self.params.speed_mps
+            + RETURN_RESERVE_S
+        )
+        if self.t_s + home_s < self.budget_s:
+            return
+        self.cut_short = (
+            f"time budget ({self.budget_label}): headed home at {self.t_s:.0f} s, about "
+            f"{home_s:.0f} s from the recovery point, {100 * self.unexplored_fraction():.0f} % "
+            f"of the area unexplored, in phase {self.phase}"
+        )
+        self.event(self.cut_short)
+        self.outcome.notes.append(self.cut_short)
+        self.go_home()
 
     def _resync(self) -> None:
         """The vehicle stopped flying the list by itself: fly on from where it is."""
@@ -441,9 +489,9 @@ class Planner:
         if self.patches.is_empty:
             self.commander.replace(self.waypoints(np.asarray(points_local_m, dtype=float)))
             return
-        free = self.area.inner(self.params.border_clearance_m)
+        free = self.area.inner(self.params.clearance_m)
         router = Router(free, self.patches, RETURN_MARGIN_M)
-        here, routed = self._route_start(self.params.border_clearance_m)
+        here, routed = self._route_start(self.params.clearance_m)
         skipped = 0
         for p in points_local_m:
             target = into(free, np.asarray(p, dtype=float))
@@ -475,7 +523,7 @@ class Planner:
 
     def unvisited_sweep(self) -> list[tuple[float, float]]:
         """Transects (spacing 2 r) over the part of the area no reading covered, as Local points."""
-        free = self.area.inner(self.params.border_clearance_m)
+        free = self.area.inner(self.params.clearance_m)
         seen = self.maps.weight > 0
         ca, cb = self.maps.cell_a, self.maps.cell_b
         cells = np.argwhere(~seen & self.maps.inside)
@@ -576,7 +624,7 @@ class Planner:
         path = None
         # Tighter and tighter: the full margin inside the clearance first; a vehicle in a
         # pocket between a patch and the border may need to hug both to get out.
-        clearance = self.params.border_clearance_m
+        clearance = self.params.clearance_m
         for margin, clear in (
             (RETURN_MARGIN_M, clearance),
             (1.0, clearance),

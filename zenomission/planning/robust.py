@@ -309,7 +309,10 @@ class RobustTracker:
             return self._border(planner, [])
         # Following the contour, the vehicle may use half the border clearance: a patch
         # near a vertex leaves a gap narrower than clearance + standoff.
-        inner = planner.area.inner(self.border_fraction * planner.params.border_clearance_m)
+        inner = planner.area.inner(
+            self.border_fraction * planner.params.border_clearance_m
+            + planner.params.nav_uncertainty_m
+        )
         if c >= 100.0 * planner.params.soglia:
             # Inside the soglia region: straight down the gradient of the recent readings,
             # when they span enough of the plane to show it (turning alone can circle inside).
@@ -579,7 +582,7 @@ class RobustTracker:
                 self.squeezing_at = self.travelled_m
                 planner.event("border reached below soglia: squeezing between patch and border")
             if self.travelled_m - self.squeezing_at < self.squeeze_m:
-                inner = planner.area.inner(planner.params.border_clearance_m)
+                inner = planner.area.inner(planner.params.clearance_m)
                 near = [into(inner, np.asarray(p)) for p in ahead]
                 pts = [(float(q[0]), float(q[1])) for q in near]
                 reach = max((math.dist(p, planner.pos_local) for p in pts), default=0.0)
@@ -611,7 +614,7 @@ class RobustTracker:
             # (the exploration leg that led here).
             level = self._level(planner)
             back = []
-            inner = planner.area.inner(planner.params.border_clearance_m)
+            inner = planner.area.inner(planner.params.clearance_m)
             for _, c, pa, pb in reversed(planner.recent):
                 if (
                     c < level
@@ -622,7 +625,7 @@ class RobustTracker:
                     if len(back) == 2:
                         break
         if not back:
-            inner = planner.area.inner(planner.params.border_clearance_m)
+            inner = planner.area.inner(planner.params.clearance_m)
             centre = inner.representative_point()
             d = math.dist((centre.x, centre.y), here)
             back = [

@@ -119,6 +119,7 @@ def run_node(
         if bag_path:
             node.recorder = Recorder(bag_path, force)
         say(f"ros: node zenomission_planner on {uri}: vehicle heard")
+        node.planner.set_budget(max_time_s, f"--max-time {max_time_s:g} s")
         node.run(max_time_s, stop)
     except KeyboardInterrupt as exc:
         node.session.result.interrupted = interruption(exc)

@@ -24,7 +24,7 @@ from zenomission.sim.navigation import NavErrorModel
 from zenomission.sim.run import MAX_STEP_S, NAV_HZ
 from zenomission.sim.scenario import Scenario
 from zenomission.sim.sensor import Sensor
-from zenomission.sim.vehicle import Vehicle
+from zenomission.sim.vehicle import Vehicle, vehicle_model
 
 
 class StubClock:
@@ -34,7 +34,7 @@ class StubClock:
         self.fast = FastFrame(params.area.frame)
         self.home_ll_deg = scenario.start_ll_deg or params.recovery_ll_deg
         n0, e0 = self.fast.ll2ned(*self.home_ll_deg)
-        self.vehicle = Vehicle(self.fast.ll2ned, n0, e0)
+        self.vehicle = Vehicle(self.fast.ll2ned, n0, e0, model=vehicle_model(params))
         self.vehicle.current_ne_mps = scenario.current_ne_mps
         self.sensor = Sensor.for_scenario(
             Field.from_scenario(scenario, self.fast),

@@ -32,7 +32,7 @@ from zenomission.sim.link import SimLink
 from zenomission.sim.navigation import NavErrorModel
 from zenomission.sim.scenario import Scenario
 from zenomission.sim.sensor import Sensor
-from zenomission.sim.vehicle import State, Vehicle, VehicleModel
+from zenomission.sim.vehicle import State, Vehicle, vehicle_model
 
 NAV_HZ = 10.0
 #: The vehicle is integrated in steps no longer than this (s).
@@ -70,7 +70,7 @@ def simulate(
     if replay:  # at rest facing the first waypoint, as the estimate assumes
         n1, e1 = fast.ll2ned(*replay.waypoints[0].ll)
         yaw0 = math.atan2(e1 - e0, n1 - n0)
-    vehicle = Vehicle(fast.ll2ned, n0, e0, yaw_rad=yaw0, model=VehicleModel())
+    vehicle = Vehicle(fast.ll2ned, n0, e0, yaw_rad=yaw0, model=vehicle_model(params))
     vehicle.current_ne_mps = scenario.current_ne_mps
     moving_water = scenario.current_ne_mps != (0.0, 0.0)
     world = Field.from_scenario(scenario, fast)
@@ -101,6 +101,7 @@ def simulate(
     )
     commander = Sequencer(link, lambda text: log(clock.t_s, text))
     planner = Planner(params, tracker, commander, log, replay=replay.waypoints if replay else None)
+    planner.set_budget(max_time_s, f"--max-time {max_time_s:g} s")
     result.planner = planner
     vehicle.on_reached = lambda i: log(clock.t_s, f"reached waypoint {i}")
     silence = sorted(scenario.nav_silence)
@@ -197,4 +198,6 @@ def simulate(
         result.stopped = "interrupted"
     if pending and result.t:
         result.attach(len(result.t) - 1, pending)
+    if result.stopped is None and planner.cut_short is not None:
+        result.stopped = f"cut short by the {planner.cut_short}"
     return result

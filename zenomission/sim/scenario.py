@@ -507,6 +507,39 @@ def _link(rd: Reader, value: Any) -> LinkModel | None:
     return LinkModel(rtt, loss, protocol)
 
 
+def nav_error_claim_m(scenario: Scenario, horizon_s: float) -> float:
+    """How wrong (m) the scenario's navigation may be over ``horizon_s`` (s): the bias, plus
+    two standard deviations of the noise and of the random walk at that horizon."""
+    nav = scenario.nav
+    return (
+        math.hypot(*nav.bias_ne_m)
+        + 2.0 * nav.noise_std_m
+        + 2.0 * nav.walk_m_per_sqrt_s * math.sqrt(max(horizon_s, 0.0))
+    )
+
+
+def nav_warnings(
+    scenario: Scenario, params_file: str, nav_uncertainty_m: float, horizon_s: float
+) -> list[Problem]:
+    """A warning on the parameter file's ``nav_uncertainty_m`` when the scenario's
+    navigation error (over ``horizon_s`` s) is larger: the vehicle may leave the area."""
+    claim = nav_error_claim_m(scenario, horizon_s)
+    if claim <= nav_uncertainty_m + 1e-9:
+        return []
+    return [
+        Problem(
+            params_file,
+            0,
+            "nav_uncertainty_m",
+            f"{nav_uncertainty_m:g} m is less than the navigation error of {scenario.source} "
+            f"(about {claim:.1f} m over {horizon_s / 60:.0f} min): the vehicle may be that far "
+            "outside the border clearance",
+            f"nav_uncertainty_m: {math.ceil(claim * 10) / 10:g} or more",
+            severity="warning",
+        )
+    ]
+
+
 def require_scenario(path: str | Path) -> tuple[Scenario, tuple[Problem, ...]]:
     """Load a scenario or raise :class:`InputError` carrying every problem line."""
     scen, problems = load_scenario(path)

@@ -188,6 +188,10 @@ def summary(result: RunResult) -> dict[str, Any]:
         "notes": list(outcome.notes) if outcome else [],
         "events": len(result.event_list),
         "stopped": result.stopped,
+        "cut_short": result.planner.cut_short if result.planner else None,
+        "unexplored_fraction": (
+            round(result.planner.unexplored_fraction(), 4) if result.planner else None
+        ),
         "score": score(result),
     }
     if result.planner is not None:
