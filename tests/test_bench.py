@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import pytest
+from shapely.geometry import Polygon
 
 from conftest import run_cli
-from zenomission.bench.families import FAMILIES, write_suite
+from zenomission.bench.families import FAMILIES, WATER_FAMILIES, write_suite
 from zenomission.bench.runner import run_mission
+from zenomission.sim.scenario import require_scenario
 
 
 @pytest.fixture(scope="module")
@@ -58,3 +61,24 @@ def test_bench_is_deterministic_whatever_the_workers(tmp_path: Path) -> None:
         assert "| round | robust |" in report and "completion >= 95 %" in report
     assert outs[0] == outs[1]
     assert outs[0].count("\n") == 1 + 2 * 3 * 2  # header + families x areas x trackers
+
+
+@pytest.mark.parametrize("family", WATER_FAMILIES)
+def test_the_real_water_families_are_what_they_say_and_fly(tmp_path: Path, family: str) -> None:
+    pairs = write_suite(tmp_path, (family,), seeds=1)
+    params, path = next((p, s) for p, s in pairs if p.name.startswith("lake"))
+    scen, _ = require_scenario(path)
+    if family == "current":
+        assert 0.05 <= math.hypot(*scen.current_ne_mps) <= 0.15
+    elif family == "nav":
+        assert 0.5 <= math.hypot(*scen.nav.bias_ne_m) <= 2.0 and scen.nav.noise_std_m > 0
+    elif family == "lag":
+        assert 1.0 <= scen.lag_s <= 2.0 and scen.dropout == 0.01
+    else:
+        (poly,) = scen.polygons
+        shape = Polygon([(lon, lat) for lat, lon in poly.vertices_ll_deg])
+        assert shape.is_valid and shape.area < 0.9 * shape.convex_hull.area  # bays
+    row = run_mission(str(params), str(path), "robust")
+    # Scored on the true path: the row says how far outside and how deep the vehicle went.
+    assert not row["timed_out"] and row["return_reached"], row
+    assert row["max_outside_m"] is not None and row["max_intrusion_m"] is not None

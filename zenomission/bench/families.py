@@ -4,8 +4,10 @@ Areas: the sample lake; a larger rotated basin in the southern and western hemis
 (about 130 m x 85 m off Montevideo); a long thin reach at high latitude (about 260 m x
 32 m near Tromsø). Families: round blobs of several sizes, elongated 3:1 and rotated,
 concave (two overlapping blobs), touching the border, near a vertex, two patches, no
-patch, drifting, high sensor noise (2 % and 5 % of full scale). Every draw comes from a
-generator seeded by (family, area, seed index).
+patch, drifting, high sensor noise (2 % and 5 % of full scale). The real-water families
+(``WATER_FAMILIES``) add what the lake trial met: a current, a navigation error, a slow
+sensor, and patches of any shape (a star-shaped polygon with bays and a filament).
+``all`` is both. Every draw comes from a generator seeded by (family, area, seed index).
 """
 
 from __future__ import annotations
@@ -36,6 +38,10 @@ FAMILIES = (
     "noise2",
     "noise5",
 )
+#: Real water: a current (0.05-0.15 m/s), a navigation error (bias up to 2 m, noise, walk),
+#: a sensor with a 1-2 s lag and 1 % of readings lost, a concave filamentary polygon.
+WATER_FAMILIES = ("current", "nav", "lag", "polygon")
+ALL_FAMILIES = (*FAMILIES, *WATER_FAMILIES)
 
 
 @dataclass(frozen=True)
@@ -100,6 +106,35 @@ def _blob(
     }
 
 
+def _polygon(area: WorkArea, rng: np.random.Generator, small: float) -> dict[str, Any]:
+    """A star-shaped polygon patch with bays (radii 45-100 % of R) and one filament (a
+    spike 1.8 R long), inside the area, as a scenario's patch mapping."""
+    radius = float(rng.uniform(7.0, 11.0)) * small
+    centre = _inside_point(area, rng, 2.0 * radius + 4)
+    k = int(rng.integers(7, 11))
+    # Evenly spread, jittered: neighbours stay apart enough for the filament's sides.
+    angles = (np.arange(k) + rng.uniform(-0.3, 0.3, k)) * 2 * math.pi / k + rng.uniform(0, 6.3)
+    radii = rng.uniform(0.45, 1.0, k) * radius
+    spike = int(rng.integers(0, k))
+    radii[spike] = 1.8 * radius
+    pts = []
+    for i, (a, r) in enumerate(zip(angles, radii, strict=True)):
+        if i == spike:  # a narrow filament: its two sides close to the spike's direction
+            for da, rr in ((-0.12, 0.5 * radius), (0.0, r), (0.12, 0.5 * radius)):
+                pts.append(centre + rr * np.array([math.cos(a + da), math.sin(a + da)]))
+        else:
+            pts.append(centre + r * np.array([math.cos(a), math.sin(a)]))
+    polygon = []
+    for p in pts:
+        lat, lon = area.to_geodetic(p)
+        polygon.append([round(lat, 9), round(lon, 9)])
+    return {
+        "polygon": polygon,
+        "peak": 100,
+        "falloff_m": round(float(rng.uniform(1.0, 2.5)), 2),
+    }
+
+
 def _inside_point(area: WorkArea, rng: np.random.Generator, clearance: float) -> np.ndarray:
     lo, hi = area.vertices_local_m.min(axis=0), area.vertices_local_m.max(axis=0)
     for _ in range(2000):
@@ -127,7 +162,7 @@ def scenario(family: str, spec_name: str, area: WorkArea, seed: int) -> dict[str
     )
     width = min(area.extent_m)
     small = min(1.0, width / 40.0)  # blobs scale down on the thin reach
-    if family in ("round", "noise2", "noise5", "drift"):
+    if family in ("round", "noise2", "noise5", "drift", "current", "nav", "lag"):
         sigma = float(rng.choice([4.0, 6.0, 9.0])) * small
         p = _inside_point(area, rng, sigma * level_radius * 1.5 + 4)
         doc["patches"] = [_blob(area, p, 100, (sigma, sigma), 0.0)]
@@ -139,6 +174,22 @@ def scenario(family: str, spec_name: str, area: WorkArea, seed: int) -> dict[str
             ang = rng.uniform(0, 2 * math.pi)
             speed = rng.uniform(0.005, 0.015)
             doc["drift"] = [round(speed * math.cos(ang), 4), round(speed * math.sin(ang), 4)]
+        if family == "current":
+            ang = rng.uniform(0, 2 * math.pi)
+            speed = rng.uniform(0.05, 0.15)
+            doc["current"] = [round(speed * math.cos(ang), 3), round(speed * math.sin(ang), 3)]
+        if family == "nav":
+            ang = rng.uniform(0, 2 * math.pi)
+            bias = rng.uniform(0.5, 2.0)
+            doc["nav"] = {
+                "bias_m": [round(bias * math.cos(ang), 2), round(bias * math.sin(ang), 2)],
+                "noise_std_m": round(float(rng.uniform(0.1, 0.5)), 2),
+                "walk_m_per_sqrt_s": round(float(rng.uniform(0.0, 0.02)), 3),
+            }
+        if family == "lag":
+            doc["sensor"] = {"lag_s": round(float(rng.uniform(1.0, 2.0)), 2), "dropout": 0.01}
+    elif family == "polygon":
+        doc["patches"] = [_polygon(area, rng, small)]
     elif family == "elongated":
         minor = float(rng.uniform(3.0, 4.5)) * small
         p = _inside_point(area, rng, 3 * minor * level_radius * 1.3 + 4)

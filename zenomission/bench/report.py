@@ -20,6 +20,7 @@ COLUMNS = (
     "p95_distance_m",
     "max_intrusion_m",
     "time_outside_area_s",
+    "max_outside_m",
     "circumnavigation_s",
     "circ_over_lower_bound",
     "mission_time_s",
@@ -60,6 +61,19 @@ def csv_text(rows: Sequence[dict[str, Any]]) -> str:
     return buf.getvalue()
 
 
+def passes(row: dict[str, Any]) -> bool:
+    """A mission that a field team would call a success: at most 0.5 m outside the area,
+    intrusion <= 1 m, contour coverage >= 90 % (when there is a contour), and home
+    (``return_reached``: the mission finished within 2 m of the recovery point)."""
+    coverage = row["coverage"]
+    return bool(
+        (row.get("max_outside_m") or 0.0) <= 0.5
+        and (row["max_intrusion_m"] or 0.0) <= 1.0
+        and (coverage is None or coverage == "" or float(coverage) >= 0.9)
+        and row["return_reached"]
+    )
+
+
 def targets(rows: Sequence[dict[str, Any]]) -> list[tuple[str, str, bool]]:
     """The issue's targets for one tracker's rows: (what, measured, met)."""
     n = len(rows)
@@ -97,10 +111,16 @@ def markdown(rows: Sequence[dict[str, Any]], trackers: Sequence[str], default: s
         out += ["| target | measured | met |", "| --- | --- | --- |"]
         out += [f"| {what} | {got} | {'yes' if ok else 'NO'} |" for what, got, ok in targets(sub)]
         out.append("")
-    out += ["## Per family (rates with 95 % Wilson intervals)", ""]
     out += [
-        "| family | tracker | missions | completed | intrusion <= 1 m | return reached | mean dist (m, median) | p95 dist (m, median) | circ / lower bound (median) | mission time (s, median) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "## Per family (rates with 95 % Wilson intervals)",
+        "",
+        "pass: at most 0.5 m outside the area, intrusion <= 1 m, contour coverage >= 90 %, "
+        "home within 2 m.",
+        "",
+    ]
+    out += [
+        "| family | tracker | missions | completed | intrusion <= 1 m | <= 0.5 m outside | return reached | pass | mean dist (m, median) | p95 dist (m, median) | circ / lower bound (median) | mission time (s, median) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     families = sorted({r["family"] for r in rows})
     for fam in families:
@@ -110,7 +130,9 @@ def markdown(rows: Sequence[dict[str, Any]], trackers: Sequence[str], default: s
                 continue
             out.append(
                 f"| {fam} | {tracker} | {len(sub)} | {rate(sub, 'completed')} | "
-                f"{rate(sub, 'max_intrusion_m', lambda x: (x or 0) <= 1.0)} | {rate(sub, 'return_reached')} | "
+                f"{rate(sub, 'max_intrusion_m', lambda x: (x or 0) <= 1.0)} | "
+                f"{rate(sub, 'max_outside_m', lambda x: (x or 0) <= 0.5)} | {rate(sub, 'return_reached')} | "
+                f"{rate([dict(r, pass_=passes(r)) for r in sub], 'pass_')} | "
                 f"{_median([r['mean_distance_m'] for r in sub if r['mean_distance_m'] is not None])} | "
                 f"{_median([r['p95_distance_m'] for r in sub if r['p95_distance_m'] is not None])} | "
                 f"{_median([r['circ_over_lower_bound'] for r in sub if r['circ_over_lower_bound'] is not None])} | "

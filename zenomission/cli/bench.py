@@ -91,7 +91,7 @@ def command(
       zenomission bench --families all --seeds 7 --workers 2 -o bench-report
       zenomission bench bench-report/suite --trackers robust -o bench-again
     """
-    from zenomission.bench.families import FAMILIES, read_suite, write_suite
+    from zenomission.bench.families import ALL_FAMILIES, read_suite, write_suite
     from zenomission.bench.report import csv_text, markdown, targets
     from zenomission.bench.runner import run_mission
 
@@ -104,7 +104,7 @@ def command(
         raise OutputExistsError(f"{report_md}: exists (use --force to overwrite it)")
     out.mkdir(parents=True, exist_ok=True)
     if families is not None:
-        fams = FAMILIES if families == "all" else _csv_list(families, FAMILIES, "family")
+        fams = ALL_FAMILIES if families == "all" else _csv_list(families, ALL_FAMILIES, "family")
         pairs = write_suite(out / "suite", fams, seeds)
     else:
         assert suite_dir is not None

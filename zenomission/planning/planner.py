@@ -493,9 +493,15 @@ class Planner:
         router = Router(free, self.patches, RETURN_MARGIN_M)
         here, routed = self._route_start(self.params.clearance_m)
         skipped = 0
+        # A point in a patch's margin is flown to as near as the margin allows, so that the
+        # leg towards it is flown up to the patch rather than dropped.
+        outside = free.difference(self.patches.buffer(RETURN_MARGIN_M + 0.1))
         for p in points_local_m:
             target = into(free, np.asarray(p, dtype=float))
             leg = router.route(here, target)
+            if leg is None and not outside.is_empty:
+                target = into(outside, target)
+                leg = router.route(here, target)
             if leg is None:
                 skipped += 1
                 continue

@@ -82,6 +82,7 @@ def score(result: RunResult) -> dict[str, Any]:
         "level_pct": level,
         "contour_at_t_s": round(t_mid, 1),
         "time_outside_area_s": round(float((~inside[entered:]).sum()) * dt, 1),
+        "max_outside_m": _max_outside_m(poly, path[entered:][~inside[entered:]]),
     }
     rec = result.params.area.frame.local2ned(
         *result.params.area.to_local(result.params.recovery_ll_deg)
@@ -155,6 +156,14 @@ def max_intrusion(result: RunResult, level_pct: float, bin_s: float = 30.0) -> f
         )
         worst = max(worst, float(d.max()))
     return worst
+
+
+def _max_outside_m(poly: Any, outside_en_m: np.ndarray) -> float:
+    """Farthest (m) the points outside the area polygon are from it (0 if none)."""
+    if not len(outside_en_m):
+        return 0.0
+    d = shapely.distance(poly, shapely.points(outside_en_m[:, 0], outside_en_m[:, 1]))
+    return round(float(np.max(d)), 2)
 
 
 def summary(result: RunResult) -> dict[str, Any]:
