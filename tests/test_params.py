@@ -165,14 +165,18 @@ def test_validate_warns_when_the_scenario_navigation_is_worse_than_the_clearance
     tmp_path: Path,
 ) -> None:
     scen = tmp_path / "gps.yaml"
-    scen.write_text("seed: 1\npatches: []\nnav: {bias_m: [2.0, -1.0], noise_std_m: 0.5}\n")
+    scen.write_text(
+        "seed: 1\npatches: []\nnav: {bias_m: [2.0, -1.0], noise_std_m: 0.5}\nsensor: {lag_s: 1.5}\n"
+    )
     proc = run_cli("validate", "templates/laghetti_campo.yaml", "--scenario", str(scen))
     assert proc.returncode == 0, proc.stderr
     assert "nav_uncertainty_m: warning: 0 m is less than the navigation error" in proc.stderr
     assert "nav_uncertainty_m: 3.3 or more" in proc.stderr  # 2.24 + 2 x 0.5
+    assert "sensor_lag_s: warning: is 0 s but the sensor" in proc.stderr
     params = tmp_path / "p.yaml"
     params.write_text(
-        (ROOT / "templates/laghetti_campo.yaml").read_text() + "nav_uncertainty_m: 3.5\n"
+        (ROOT / "templates/laghetti_campo.yaml").read_text()
+        + "nav_uncertainty_m: 3.5\nsensor_lag_s: 1.5\n"
     )
     ok = run_cli("validate", str(params), "--scenario", str(scen))
     assert ok.returncode == 0 and "nav_uncertainty_m" not in ok.stderr, ok.stderr

@@ -15,16 +15,47 @@ from hypothesis import strategies as st
 from conftest import ROOT, run_cli
 from zenomission.geo import FastFrame
 from zenomission.params import Params, load_params
+from zenomission.planning.command import CommandStats
 from zenomission.planning.robust import RobustTracker
 from zenomission.sim.clock import StubClock
 from zenomission.sim.field import Field
 from zenomission.sim.navigation import NavErrorModel
 from zenomission.sim.run import simulate
 from zenomission.sim.scenario import NavError, PolygonPatch, Scenario, require_scenario
+from zenomission.sim.score import summary
 from zenomission.sim.sensor import Sensor
 from zenomission.sim.vehicle import Vehicle
 
 SMALL = ROOT / "tests/data/small/small.yaml"
+
+
+class _NullCommander:
+    """A commander that takes every list and flies none (for the planner alone)."""
+
+    stats = CommandStats()
+    failure = None
+    busy = False
+    completed = False
+
+    def state_name(self) -> str:
+        return "IDLE"
+
+    def replace(self, waypoints: object, steer: bool = False) -> None:
+        pass
+
+    def step(self, t_s: float) -> None:
+        pass
+
+    def replace_cost_s(self) -> float:
+        return 0.0
+
+    def lead_m(self, speed_mps: float) -> float:
+        return 0.0
+
+    def notice_s(self) -> float:
+        return 0.0
+
+
 #: A concave "C" opening east, about 14 m x 12 m, in the small test area (lat, lon).
 C_SHAPE = (
     (43.70590, 10.47545),
@@ -175,3 +206,29 @@ def test_a_concave_patch_scenario_runs_from_the_cli(tmp_path: Path) -> None:
     assert "Traceback" not in proc.stderr
     records = [json.loads(line) for line in log.read_text().splitlines()]
     assert records and all("nav_lat" in r for r in records[1:])
+
+
+def test_the_planner_told_the_sensor_lag_places_readings_where_the_water_was() -> None:
+    params = _small()
+    scen, _ = require_scenario(ROOT / "tests/data/small/round.yaml")
+    slow = dataclasses.replace(scen, lag_s=1.5)
+    told = dataclasses.replace(params, sensor_lag_s=1.5)
+    naive = summary(simulate(params, slow, RobustTracker()))["score"]
+    aware = summary(simulate(told, slow, RobustTracker()))["score"]
+    # Not told, the vehicle turns 1.5 s late and goes about 1.1 m into the patch.
+    assert naive["max_intrusion_m"] > 1.0
+    assert aware["max_intrusion_m"] < 0.8 and aware["contour_coverage"] >= 0.95
+
+
+def test_a_planner_with_a_sensor_lag_finds_the_water_behind_the_vehicle() -> None:
+    params = dataclasses.replace(_small(), sensor_lag_s=1.0)
+    from zenomission.nav import NavStatus
+    from zenomission.planning.planner import Planner
+
+    planner = Planner(params, RobustTracker(), _NullCommander(), lambda t, e: None)
+    fast = planner.fast
+    for k in range(31):  # 1 m/s north for 3 s, fixes at 10 Hz
+        n, e = 0.1 * k, 5.0
+        planner.on_nav(NavStatus(0.1 * k, *fast.ned2ll(n, e), 0.0, 0.0, 1.0, "RUNNING", 0, (n, e)))
+    a, b = planner.sensed_at(3.0)
+    assert np.allclose(fast.local2ned(a, b), (2.0, 5.0), atol=1e-6)

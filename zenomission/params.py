@@ -61,6 +61,7 @@ OPTIONAL_DEFAULTS: dict[str, Any] = {
     "turn_rate_deg_s": 20.0,
     "accel_mps2": 0.25,
     "max_mission_s": None,  # default: no budget but the run's --max-time
+    "sensor_lag_s": 0.0,
 }
 CONTROL_MODES = ("depth", "altitude")
 KNOWN_KEYS = (*REQUIRED_KEYS, *OPTIONAL_DEFAULTS)
@@ -98,6 +99,9 @@ class Params:
     accel_mps2: float = 0.25
     #: The mission's time budget (s): the planner heads home in time to be there by then.
     max_mission_s: float | None = None
+    #: The sensor's response time constant (s): a reading describes where the vehicle was
+    #: about this long ago (the instrument's datasheet, or a step test on the bench).
+    sensor_lag_s: float = 0.0
     area: WorkArea = field(init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -310,6 +314,9 @@ def _validate(
     accel = _optional(
         rd, "accel_mps2", "the vehicle's acceleration in m/s^2, > 0", lo=0.0, hi=10.0, open_lo=True
     )
+    lag = _optional(
+        rd, "sensor_lag_s", "the sensor's response time constant in seconds, >= 0", lo=0.0, hi=10.0
+    )
     budget = _optional(
         rd, "max_mission_s", "the mission's time budget in seconds, > 60", lo=60.0, hi=1e6
     )
@@ -358,6 +365,7 @@ def _validate(
         nav_unc,
         turn_rate,
         accel,
+        lag,
     )
     if "max_mission_s" in raw and budget is None:
         return None
@@ -391,6 +399,7 @@ def _validate(
         turn_rate_deg_s=float(turn_rate),  # type: ignore[arg-type]
         accel_mps2=float(accel),  # type: ignore[arg-type]
         max_mission_s=budget,
+        sensor_lag_s=float(lag),  # type: ignore[arg-type]
     )
 
 

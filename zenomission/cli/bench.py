@@ -80,8 +80,8 @@ def command(
     """Run every scenario of a suite with each tracker and write a report.
 
     The suite is either a folder written by an earlier run (SUITE_DIR), or generated
-    with --families (written to REPORT_DIR/suite for reuse): 10 families on three work
-    areas. The report has a Markdown table per family and tracker (rates with 95 %
+    with --families (written to REPORT_DIR/suite for reuse): 10 families of the kind
+    world and 4 of real water (current, nav, lag, polygon), on three work areas. The report has a Markdown table per family and tracker (rates with 95 %
     confidence intervals), the targets for the default tracker, a CSV of every mission
     and a PNG grid of example runs. Missions run in parallel; the result is the same
     for any --workers.

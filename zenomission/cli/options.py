@@ -260,9 +260,9 @@ NAV_HORIZON_S = 3600.0
 
 def load_scenario_or_exit(path: str, params: Params | None = None) -> Scenario:
     """Load a scenario file for a command, printing every problem; exit 1 if unusable.
-    With ``params``, also warn when the scenario's navigation error exceeds what the
-    parameter file's ``nav_uncertainty_m`` allows for."""
-    from zenomission.sim.scenario import load_scenario, nav_warnings
+    With ``params``, also warn where the scenario's world is worse than the parameter
+    file tells the planner (navigation error, sensor lag)."""
+    from zenomission.sim.scenario import load_scenario, world_warnings
 
     scen, problems = load_scenario(path)
     print_problems(problems)
@@ -270,5 +270,5 @@ def load_scenario_or_exit(path: str, params: Params | None = None) -> Scenario:
         sys.exit(1)
     if params is not None:
         horizon = params.max_mission_s or NAV_HORIZON_S
-        print_problems(nav_warnings(scen, params.source, params.nav_uncertainty_m, horizon))
+        print_problems(world_warnings(scen, params, horizon))
     return scen

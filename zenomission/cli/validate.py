@@ -19,7 +19,7 @@ from zenomission.cli.options import (
 from zenomission.params import Params, load_params
 from zenomission.patterns import plan_exploration
 from zenomission.schema import Problem
-from zenomission.sim.scenario import load_scenario, nav_warnings
+from zenomission.sim.scenario import load_scenario, world_warnings
 from zenomission.summary import area_figures, mission_figures
 
 
@@ -52,7 +52,7 @@ def exploration_figures(params: Params) -> dict[str, Any]:
 )
 @scenario_option(
     required=False,
-    help_text="Also check the parameters against a scenario (its navigation error).",
+    help_text="Also check the parameters against a scenario (its navigation error, sensor lag).",
 )
 def command(
     params_file: str,
@@ -84,7 +84,7 @@ def command(
             errors += [p for p in scen_problems if p.severity == "error"]
         elif result.params is not None:
             horizon = result.params.max_mission_s or NAV_HORIZON_S
-            extra += nav_warnings(scen, params_file, result.params.nav_uncertainty_m, horizon)
+            extra += world_warnings(scen, result.params, horizon)
     warnings = result.warnings() + [p for p in extra if p.severity == "warning"]
     if plot_file and result.params is not None:
         from zenomission.cli.plan import write_plot

@@ -183,6 +183,10 @@ class Planner:
         self.patches: BaseGeometry = Polygon()
         #: The last readings: (t s, c percent, a m, b m), newest last.
         self.recent: deque[tuple[float, float, float, float]] = deque(maxlen=80)
+        #: (t s, a m, b m) of the last navigation fixes, to place lagged readings.
+        self._track: deque[tuple[float, float, float]] = deque(
+            maxlen=int(20 * (params.sensor_lag_s + 2.0))
+        )
         self.swept = False
         self.revisits = 0
         #: Variance of the readings' noise (percent^2), estimated as they come.
@@ -251,24 +255,52 @@ class Planner:
             )
             self.silent = False
         self.nav = nav
+        if self.params.sensor_lag_s > 0:
+            self._track.append(
+                (
+                    nav.t_s,
+                    *self.fast.ned2local(
+                        *(nav.ned_m or self.fast.ll2ned(nav.lat_deg, nav.lon_deg))
+                    ),
+                )
+            )
         if nav.course_rad is not None and nav.speed_mps > 0.1:
             self._course_rad = nav.course_rad
         self.last_nav_t = nav.t_s
         n, e = nav.ned_m if nav.ned_m is not None else self.fast.ll2ned(nav.lat_deg, nav.lon_deg)
         self.pos_local = self.fast.ned2local(n, e)
 
+    def sensed_at(self, t_s: float) -> tuple[float, float]:
+        """Where (Local m) the water of a reading taken at ``t_s`` was: ``sensor_lag_s``
+        earlier along the reported track (interpolated), the last position without a lag."""
+        lag = self.params.sensor_lag_s
+        if lag <= 0 or not self._track:
+            return self.pos_local
+        when = t_s - lag
+        track = self._track
+        if when <= track[0][0]:
+            return track[0][1], track[0][2]
+        for k in range(len(track) - 1, 0, -1):
+            t0, a0, b0 = track[k - 1]
+            t1, a1, b1 = track[k]
+            if t0 <= when <= t1:
+                u = (when - t0) / (t1 - t0) if t1 > t0 else 1.0
+                return a0 + u * (a1 - a0), b0 + u * (b1 - b0)
+        return self.pos_local
+
     def on_reading(self, t_s: float, c_pct: float) -> None:
         """A sensor reading (percent) taken at the last reported position."""
         self.t_s = max(self.t_s, t_s)
         if self.nav is None:
             return
-        self.maps.update(self.pos_local[0], self.pos_local[1], c_pct)
+        a, b = self.sensed_at(t_s)
+        self.maps.update(a, b, c_pct)
         if self.recent:
             # The readings' noise, from consecutive differences (the field barely changes
             # in a tenth of a second): an exponential mean of their half-square.
             d = c_pct - self.recent[-1][1]
             self.noise_var = 0.995 * self.noise_var + 0.005 * min(0.5 * d * d, 400.0)
-        self.recent.append((t_s, c_pct, self.pos_local[0], self.pos_local[1]))
+        self.recent.append((t_s, c_pct, a, b))
         if not self.deciding:
             return
         if (

@@ -212,7 +212,10 @@ class RobustTracker:
         if not recent:
             return 0.0, 0.0
         arr = np.asarray(recent)
-        return fit_rate(arr[:, 0], arr[:, 1])
+        c, c_dot = fit_rate(arr[:, 0], arr[:, 1])
+        # A first-order sensor of time constant tau reads y with x = y + tau dy/dt: the
+        # water now, not the water of tau ago.
+        return c + planner.params.sensor_lag_s * c_dot, c_dot
 
     def reset(self) -> None:
         """Forget the patch just finished (the planner may resume exploring)."""

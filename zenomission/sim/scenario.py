@@ -518,26 +518,39 @@ def nav_error_claim_m(scenario: Scenario, horizon_s: float) -> float:
     )
 
 
-def nav_warnings(
-    scenario: Scenario, params_file: str, nav_uncertainty_m: float, horizon_s: float
-) -> list[Problem]:
-    """A warning on the parameter file's ``nav_uncertainty_m`` when the scenario's
-    navigation error (over ``horizon_s`` s) is larger: the vehicle may leave the area."""
+def world_warnings(scenario: Scenario, params: Any, horizon_s: float) -> list[Problem]:
+    """Warnings on the parameter file (a :class:`~zenomission.params.Params`) where the
+    scenario's world is worse than the planner is told: a navigation error (over
+    ``horizon_s`` s) larger than ``nav_uncertainty_m`` (the vehicle may leave the area), a
+    sensor lag other than ``sensor_lag_s`` (readings placed where the vehicle was not)."""
+    out: list[Problem] = []
     claim = nav_error_claim_m(scenario, horizon_s)
-    if claim <= nav_uncertainty_m + 1e-9:
-        return []
-    return [
-        Problem(
-            params_file,
-            0,
-            "nav_uncertainty_m",
-            f"{nav_uncertainty_m:g} m is less than the navigation error of {scenario.source} "
-            f"(about {claim:.1f} m over {horizon_s / 60:.0f} min): the vehicle may be that far "
-            "outside the border clearance",
-            f"nav_uncertainty_m: {math.ceil(claim * 10) / 10:g} or more",
-            severity="warning",
+    if claim > params.nav_uncertainty_m + 1e-9:
+        out.append(
+            Problem(
+                params.source,
+                0,
+                "nav_uncertainty_m",
+                f"{params.nav_uncertainty_m:g} m is less than the navigation error of "
+                f"{scenario.source} (about {claim:.1f} m over {horizon_s / 60:.0f} min): the "
+                "vehicle may be that far outside the border clearance",
+                f"nav_uncertainty_m: {math.ceil(claim * 10) / 10:g} or more",
+                severity="warning",
+            )
         )
-    ]
+    if abs(scenario.lag_s - params.sensor_lag_s) > 0.25:
+        out.append(
+            Problem(
+                params.source,
+                0,
+                "sensor_lag_s",
+                f"is {params.sensor_lag_s:g} s but the sensor of {scenario.source} lags "
+                f"{scenario.lag_s:g} s: readings are placed where the vehicle was not",
+                f"sensor_lag_s: {scenario.lag_s:g}",
+                severity="warning",
+            )
+        )
+    return out
 
 
 def require_scenario(path: str | Path) -> tuple[Scenario, tuple[Problem, ...]]:
