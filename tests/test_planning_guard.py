@@ -3,6 +3,7 @@ whichever tracker asked for it."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from hypothesis import given
@@ -19,6 +20,7 @@ from zenomission.planning.planner import Fly, Planner, Step
 from zenomission.planning.robust import RobustTracker
 from zenomission.sim.run import simulate
 from zenomission.sim.scenario import require_scenario
+from zenomission.sim.score import summary
 
 
 @given(
@@ -91,3 +93,19 @@ def test_no_tracker_can_send_the_vehicle_out_of_the_area() -> None:
             worst = max(worst, d)
     # The vehicle brakes at the clamped waypoint 0.1 m inside: it stays (all but) in.
     assert worst < 0.5
+
+
+def test_a_fast_vehicle_is_kept_inside_by_insetting_the_patterns_for_its_corners() -> None:
+    small = load_params(ROOT / "tests/data/small/small.yaml").params
+    assert small is not None
+    scen, _ = require_scenario(ROOT / "tests/data/small/round.yaml")
+    boat = dataclasses.replace(small, speed_mps=1.5)
+    result = simulate(boat, scen, RobustTracker(), max_time_s=900)
+    doc = summary(result)
+    assert any(
+        e.startswith("corners at 1.5 m/s: the pattern is inset") for _, e in result.event_list
+    )
+    assert doc["score"]["max_outside_m"] <= 0.5 and doc["finished"]
+    # The same mission at Zeno's 0.5 m/s needs no more than the clearance.
+    slow = simulate(small, scen, RobustTracker(), max_time_s=900)
+    assert not any(e.startswith("corners at") for _, e in slow.event_list)

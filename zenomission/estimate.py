@@ -7,9 +7,14 @@ spot at 20 deg/s and accelerates at 0.25 m/s2 takes noticeably longer at every c
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
+import numpy as np
+import shapely
+
+from zenomission.area import WorkArea
 from zenomission.geo import FastFrame, LocalFrame
-from zenomission.mission import Mission
+from zenomission.mission import Mission, Waypoint
 from zenomission.sim.vehicle import State, Vehicle, VehicleModel
 
 STEP_S = 0.1
@@ -37,3 +42,41 @@ def model_text(model: VehicleModel | None = None) -> str:
     """The vehicle model's parameters, for summaries."""
     m = model or VehicleModel()
     return f"turns <= {m.max_turn_rate_dps:g} deg/s, acceleration <= {m.max_accel_mps2:g} m/s2, waypoint reached within {m.accept_radius_m:g} m"
+
+
+def excursion_m(
+    points_local_m: Sequence[tuple[float, float]],
+    start_local_m: tuple[float, float],
+    yaw_local_rad: float,
+    area: WorkArea,
+    speed_mps: float,
+    model: VehicleModel | None = None,
+    max_s: float = 4 * 3600.0,
+) -> float:
+    """How far (m) outside ``area`` the stub's vehicle model goes flying these Local points
+    (m) at ``speed_mps`` from ``start_local_m``, heading ``yaw_local_rad``; 0 if it stays in.
+    Counted from the first moment inside (a launch on the shore is not an excursion)."""
+    if not len(points_local_m):
+        return 0.0
+    # The unicycle only needs a right-handed metric frame: Local is a rotation of NED.
+    vehicle = Vehicle(lambda n, e: (n, e), *start_local_m, yaw_rad=yaw_local_rad, model=model)
+    wp = Waypoint(0.0, 0.0, speed_mps=speed_mps)
+    vehicle.mission = [(float(a), float(b), wp) for a, b in points_local_m]
+    vehicle.state = State.RUNNING
+    track: list[tuple[float, float]] = []
+    steps = 0
+    while vehicle.state is State.RUNNING and steps * STEP_S < max_s:
+        vehicle.advance(STEP_S)
+        steps += 1
+        if steps % 2 == 0:  # every 0.2 s: an excursion lasts seconds
+            track.append((vehicle.n, vehicle.e))
+    if not track:
+        return 0.0
+    xy = np.asarray(track)
+    inside = shapely.contains_xy(area.polygon, xy[:, 0], xy[:, 1])
+    if not inside.any():
+        return 0.0
+    after = xy[int(np.argmax(inside)) :][~inside[int(np.argmax(inside)) :]]
+    if not len(after):
+        return 0.0
+    return float(np.max(shapely.distance(area.polygon, shapely.points(after[:, 0], after[:, 1]))))

@@ -26,6 +26,7 @@ from shapely.geometry import LineString, Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import unary_union
 
+from zenomission.estimate import excursion_m
 from zenomission.geo import FastFrame, FloatArray
 from zenomission.mission import Waypoint
 from zenomission.nav import NavStatus
@@ -36,6 +37,7 @@ from zenomission.perception.maps import Maps
 from zenomission.planning.command import Commander
 from zenomission.planning.guard import Guard
 from zenomission.route import Router, into
+from zenomission.sim.vehicle import vehicle_model
 
 PHASES = ("explore", "approach", "circumnavigate", "reverse", "return", "done")
 #: Phases whose lists are steered stretches, replaced before their end.
@@ -60,6 +62,10 @@ HOLD_INSIDE_FRACTION = 0.3
 #: distance (routes round patches and along the clearance), plus RETURN_RESERVE_S (s).
 RETURN_DETOUR = 1.4
 RETURN_RESERVE_S = 30.0
+#: Exploration patterns are flown by the stub's model before they are sent: an excursion
+#: outside the area beyond this (m) insets them that much more, at most this many times.
+KEEP_INSIDE_TOLERANCE_M = 0.2
+KEEP_INSIDE_TRIES = 4
 
 
 @dataclass(frozen=True)
@@ -152,6 +158,9 @@ class Planner:
         )
         #: Why the mission was cut short (the budget), None while it was not.
         self.cut_short: str | None = None
+        #: How much more than the clearance (m) the patterns had to keep from the border for
+        #: the vehicle's corners at its speed (see _kept_inside): trackers keep it too.
+        self.corner_margin_m = 0.0
         self.area = params.area
         self.fast = FastFrame(params.area.frame)
         self.tracker = tracker
@@ -358,7 +367,15 @@ class Planner:
             inset = self.tracker.exploration_inset_m
             if inset > 0:
                 inset = max(inset, self.params.clearance_m)
-            self.exploration = clessidra_rombo(self.params, start, inset_m=inset).waypoints
+
+                def pattern(extra_m: float) -> list[tuple[float, float]]:
+                    plan = clessidra_rombo(self.params, start, inset_m=inset + extra_m)
+                    local = [self.area.to_local(w.ll) for w in plan.waypoints]
+                    return [(float(p[0]), float(p[1])) for p in local]
+
+                self.exploration = self.waypoints(self._kept_inside(pattern))
+            else:  # the report's own pattern, on the vertices, as it is
+                self.exploration = clessidra_rombo(self.params, start, inset_m=inset).waypoints
             self.commander.replace(self.exploration)
             self.event(f"exploration: clessidra-rombo from {self.exploration[0].name}")
         self._check_budget()
@@ -432,7 +449,7 @@ class Planner:
         elif self.phase == "explore":
             if self.tracker.sweep_unvisited and not self.swept:
                 self.swept = True
-                sweep = self.unvisited_sweep()
+                sweep = self._kept_inside(self.unvisited_sweep)
                 if sweep:
                     self.event(f"exploring the part not yet covered: {len(sweep) // 2} transects")
                     self.exploration = self.waypoints(sweep)
@@ -521,9 +538,9 @@ class Planner:
         if self.patches.is_empty:
             self.commander.replace(self.waypoints(np.asarray(points_local_m, dtype=float)))
             return
-        free = self.area.inner(self.params.clearance_m)
+        free = self.area.inner(self.keep_m)
         router = Router(free, self.patches, RETURN_MARGIN_M)
-        here, routed = self._route_start(self.params.clearance_m)
+        here, routed = self._route_start(self.keep_m)
         skipped = 0
         # A point in a patch's margin is flown to as near as the margin allows, so that the
         # leg towards it is flown up to the patch rather than dropped.
@@ -559,9 +576,42 @@ class Planner:
         start = into(self.area.inner(clearance_m + BACK_INSIDE_M), pos)
         return start, [(float(start[0]), float(start[1]))]
 
-    def unvisited_sweep(self) -> list[tuple[float, float]]:
-        """Transects (spacing 2 r) over the part of the area no reading covered, as Local points."""
-        free = self.area.inner(self.params.clearance_m)
+    @property
+    def keep_m(self) -> float:
+        """What the planner keeps from the border (m): the clearance, the navigation
+        uncertainty, and the margin the vehicle's corners need at its speed."""
+        return self.params.clearance_m + self.corner_margin_m
+
+    def _kept_inside(
+        self, pattern: Callable[[float], list[tuple[float, float]]]
+    ) -> list[tuple[float, float]]:
+        """``pattern(extra_m)`` (Local points, m) inset by as much more than the clearance as
+        keeps the vehicle inside the area at its speed: the stub's model flies it from here,
+        and any excursion outside (a corner taken fast) is added to the inset and tried
+        again. The vehicle's envelope, not a rule of thumb, sets the margin."""
+        model = vehicle_model(self.params)
+        extra = 0.0
+        pts = pattern(extra)
+        for _ in range(KEEP_INSIDE_TRIES):
+            out = excursion_m(
+                pts, self.pos_local, self.yaw_local_rad, self.area, self.params.speed_mps, model
+            )
+            if out <= KEEP_INSIDE_TOLERANCE_M:
+                break
+            extra += out + KEEP_INSIDE_TOLERANCE_M
+            pts = pattern(extra)
+        self.corner_margin_m = max(self.corner_margin_m, extra)
+        if extra > 0:
+            self.event(
+                f"corners at {self.params.speed_mps:g} m/s: the pattern is inset {extra:.1f} m more "
+                "than the clearance to keep the vehicle inside"
+            )
+        return pts
+
+    def unvisited_sweep(self, extra_m: float = 0.0) -> list[tuple[float, float]]:
+        """Transects (spacing 2 r) over the part of the area no reading covered, as Local
+        points, kept ``extra_m`` (m) more than the clearance from the border."""
+        free = self.area.inner(self.params.clearance_m + extra_m)
         seen = self.maps.weight > 0
         ca, cb = self.maps.cell_a, self.maps.cell_b
         cells = np.argwhere(~seen & self.maps.inside)
@@ -662,7 +712,7 @@ class Planner:
         path = None
         # Tighter and tighter: the full margin inside the clearance first; a vehicle in a
         # pocket between a patch and the border may need to hug both to get out.
-        clearance = self.params.clearance_m
+        clearance = self.keep_m
         for margin, clear in (
             (RETURN_MARGIN_M, clearance),
             (1.0, clearance),

@@ -46,6 +46,8 @@ from shapely.validation import make_valid
 from zenomission.planning.planner import Finished, Fly, Lost, Planner, Step
 from zenomission.route import into
 
+#: Zeno's turning radius (m): 0.5 m/s at 20 deg/s. The law's gains were tuned on it.
+ZENO_TURN_RADIUS_M = 0.5 / math.radians(20.0)
 #: A squeeze whose waypoints (clamped into the clearance) lie all nearer than this (m) to
 #: the vehicle makes no progress: it is over.
 SQUEEZE_PROGRESS_M = 1.5
@@ -244,9 +246,19 @@ class RobustTracker:
         if not recent or sum(recent) / len(recent) < 100.0 * planner.params.soglia_avvicinamento:
             return None
         self.reset()
+        self._fit_envelope(planner)
         self._seed_samples(planner)
         leg = self._leg(planner, "approach")
         return leg if isinstance(leg, Fly) else None
+
+    def _fit_envelope(self, planner: Planner) -> None:
+        """Scale the law to the vehicle: its turn rate bounds omega, and a vehicle whose
+        turning radius is wider than Zeno's (speed / turn rate) looks as much further ahead."""
+        p = planner.params
+        self.omega_max_rps = math.radians(p.turn_rate_deg_s)
+        scale = max(1.0, p.turn_radius_m / ZENO_TURN_RADIUS_M)
+        base = type(self)()
+        self.lookahead_m = tuple(d * scale for d in base.lookahead_m)
 
     def _seed_samples(self, planner: Planner) -> None:
         """Start the field model from the readings that led to the patch (the last seconds
@@ -315,6 +327,7 @@ class RobustTracker:
         inner = planner.area.inner(
             self.border_fraction * planner.params.border_clearance_m
             + planner.params.nav_uncertainty_m
+            + planner.corner_margin_m
         )
         if c >= 100.0 * planner.params.soglia:
             # Inside the soglia region: straight down the gradient of the recent readings,
@@ -585,7 +598,7 @@ class RobustTracker:
                 self.squeezing_at = self.travelled_m
                 planner.event("border reached below soglia: squeezing between patch and border")
             if self.travelled_m - self.squeezing_at < self.squeeze_m:
-                inner = planner.area.inner(planner.params.clearance_m)
+                inner = planner.area.inner(planner.keep_m)
                 near = [into(inner, np.asarray(p)) for p in ahead]
                 pts = [(float(q[0]), float(q[1])) for q in near]
                 reach = max((math.dist(p, planner.pos_local) for p in pts), default=0.0)
@@ -617,7 +630,7 @@ class RobustTracker:
             # (the exploration leg that led here).
             level = self._level(planner)
             back = []
-            inner = planner.area.inner(planner.params.clearance_m)
+            inner = planner.area.inner(planner.keep_m)
             for _, c, pa, pb in reversed(planner.recent):
                 if (
                     c < level
@@ -628,7 +641,7 @@ class RobustTracker:
                     if len(back) == 2:
                         break
         if not back:
-            inner = planner.area.inner(planner.params.clearance_m)
+            inner = planner.area.inner(planner.keep_m)
             centre = inner.representative_point()
             d = math.dist((centre.x, centre.y), here)
             back = [
