@@ -524,9 +524,11 @@ class Planner:
     def resume_exploration(self) -> None:
         """Upload the exploration again from its waypoint nearest the vehicle, routed round
         the patches already gone round."""
+        # From the waypoint it was flying to when it left the exploration: taken before the
+        # phase changes back, or it would be taken again from where the vehicle is now.
+        rest = self.remaining_exploration() or self.exploration[-1:]
         self.set_phase("explore")
         self.flying = None
-        rest = self.remaining_exploration() or self.exploration[-1:]
         self.explore_through([tuple(self.area.to_local(w.ll)) for w in rest])
 
     def explore_through(
