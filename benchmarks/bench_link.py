@@ -11,7 +11,7 @@ With ``--fly`` the same missions are also flown by ``zenomission fly`` against
 ``zenomission sitl --latency L --loss P`` (L = rtt / 2) as whole processes, at
 ``--speedup`` (default 10): the figures the README quotes for a radio link.
 
-    python benchmarks/bench_link.py [--rtt 0.2,0.6,1.0,2.0] [--loss 0,0.1] [--fly]
+    python benchmarks/bench_link.py [--rtt 0.2,0.6,1.0,2.0] [--loss 0,0.1] [--protocol ros|mavlink] [--fly]
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ LAKE = ROOT / "templates" / "laghetti_campo.yaml"
 SCENARIOS = ("round", "border")
 
 
-def simulated(scenario: str, rtt_s: float, loss: float) -> dict:
+def simulated(scenario: str, rtt_s: float, loss: float, protocol: str = "ros") -> dict:
     """One simulated mission's figures with the link model (rtt_s, loss)."""
     from zenomission.params import load_params
     from zenomission.planning.trackers import TRACKERS
@@ -44,7 +44,7 @@ def simulated(scenario: str, rtt_s: float, loss: float) -> dict:
     params = load_params(LAKE).params
     assert params is not None
     scen, _ = require_scenario(ROOT / "templates" / "scenarios" / f"{scenario}.yaml")
-    scen = dataclasses.replace(scen, link=LinkModel(rtt_s, loss))
+    scen = dataclasses.replace(scen, link=LinkModel(rtt_s, loss, protocol))
     return _figures(summary(simulate(params, scen, TRACKERS["robust"]())))
 
 
@@ -129,6 +129,12 @@ def main() -> None:
     ap.add_argument("--fly", action="store_true", help="also fly them over MAVLink (slow)")
     ap.add_argument("--speedup", type=float, default=10.0, help="sitl speed-up for --fly")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument(
+        "--protocol",
+        choices=("ros", "mavlink"),
+        default="ros",
+        help="how simulate's uploads travel: one message, or one round trip per item",
+    )
     args = ap.parse_args()
     rtts = [float(x) for x in args.rtt.split(",")]
     losses = [float(x) for x in args.loss.split(",")]
@@ -136,7 +142,7 @@ def main() -> None:
     start = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool:
         base = {s: pool.submit(simulated, s, 0.2, 0.0) for s in SCENARIOS}
-        rows = {key: pool.submit(simulated, *key) for key in grid}
+        rows = {key: pool.submit(simulated, *key, args.protocol) for key in grid}
         base_rows = {s: f.result() for s, f in base.items()}
         print(
             f"{'scenario':9} {'rtt s':>5} {'loss':>5} | {'done':>5} {'mission':>8} {'x base':>6} "
