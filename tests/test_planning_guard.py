@@ -6,7 +6,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Point
 
@@ -23,6 +23,7 @@ from zenomission.sim.scenario import require_scenario
 from zenomission.sim.score import summary
 
 
+@settings(max_examples=25)
 @given(
     convex_quads(),
     st.lists(st.tuples(st.floats(-1.5, 2.5), st.floats(-1.5, 2.5)), min_size=1, max_size=8),

@@ -241,12 +241,13 @@ def test_with_a_scenario_the_node_is_its_own_sensing_team(
             "--bag",
             str(bag),
             "--max-time",
-            "150",
+            "450",
             env=env,
             timeout_s=120,
         )
-    # Cut short on purpose: the time limit sends the vehicle home and is exit 1.
-    assert node.returncode == 1 and "--max-time 150 s" in node.stderr, node.stderr
+    # Cut short on purpose: the time limit (a budget: the vehicle heads home in time to be
+    # back by then, the patch found on the way out) is exit 1.
+    assert node.returncode == 1 and "--max-time 450 s" in node.stderr, node.stderr
     recs = [json.loads(line) for line in log.read_text().splitlines()]
     events = " ".join(r.get("event", "") for r in recs)
     assert "patch detected" in events

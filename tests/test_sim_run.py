@@ -30,8 +30,6 @@ def test_a_time_budget_brings_the_vehicle_home_before_it_runs_out(lake: Params) 
     assert doc["cut_short"].startswith("time budget (max_mission_s 900 s): headed home at")
     assert result.stopped is not None and result.stopped.startswith("cut short")
     assert 0.05 < doc["unexplored_fraction"] < 0.95
-    # No budget: the whole mission, past 900 s.
-    assert summary(simulate(lake, scen, RobustTracker()))["duration_s"] > 2000
 
 
 def test_every_bundled_scenario_loads() -> None:

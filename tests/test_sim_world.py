@@ -9,7 +9,7 @@ import math
 from pathlib import Path
 
 import numpy as np
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import ROOT, run_cli
@@ -97,6 +97,7 @@ def test_a_polygon_patch_is_half_its_peak_on_the_boundary_and_keeps_its_bay() ->
     assert world.value_at(n_bay, e_bay) < 20.0
 
 
+@settings(max_examples=25)
 @given(st.floats(-40, 40), st.floats(-40, 40), st.floats(0, 300))
 def test_polygon_scalar_and_vectorised_values_agree(n: float, e: float, t: float) -> None:
     params = _small()

@@ -158,6 +158,8 @@ class Planner:
         )
         #: Why the mission was cut short (the budget), None while it was not.
         self.cut_short: str | None = None
+        rec = params.area.to_local(params.recovery_ll_deg)
+        self._recovery_local = (float(rec[0]), float(rec[1]))
         #: How much more than the clearance (m) the patterns had to keep from the border for
         #: the vehicle's corners at its speed (see _kept_inside): trackers keep it too.
         self.corner_margin_m = 0.0
@@ -404,10 +406,9 @@ class Planner:
         """Head home when the time left is what the way home takes (see RETURN_DETOUR)."""
         if self.budget_s is None or self.cut_short is not None or self.phase in ("return", "done"):
             return
-        rec = self.area.to_local(self.params.recovery_ll_deg)
         home_s = (
             RETURN_DETOUR
-            * math.dist(self.pos_local, (float(rec[0]), float(rec[1])))
+            * math.dist(self.pos_local, self._recovery_local)
             / self.params.speed_mps
             + RETURN_RESERVE_S
         )
