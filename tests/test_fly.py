@@ -105,9 +105,13 @@ def records_in(part: Path) -> int:
 def test_fly_at_20x_flies_the_mission_simulate_predicts(tmp_path: Path) -> None:
     port = free_port()
     with sitl(port, speedup="20", params=SMALL, scenario=SMALL_ROUND):
-        proc = fly(port, tmp_path)
+        proc = fly(port, tmp_path, "--patches", str(tmp_path / "fly.geojson"))
     assert proc.returncode == 0, proc.stderr
     got, want = summary_of(tmp_path), simulated(tmp_path)
+    # The deliverable: the patch, estimated from what the vehicle reported over MAVLink.
+    patches = json.loads((tmp_path / "fly.geojson").read_text())["features"]
+    assert [f["properties"]["role"] for f in patches] == ["work_area", "patch"]
+    assert got["score"]["patches"][0]["iou"] >= 0.7
     assert got["circumnavigation"]["completed"] and got["score"]["max_intrusion_m"] <= 1.0
     assert got["score"]["final_distance_to_recovery_m"] <= 2.0
     assert got["duration_s"] <= 1.15 * want["duration_s"]

@@ -117,6 +117,7 @@ def test_same_seed_same_bytes_other_seed_other_bytes(tmp_path: Path) -> None:
 
 def test_simulate_cli_writes_log_summary_plot(tmp_path: Path) -> None:
     log, summ, png = tmp_path / "run.jsonl", tmp_path / "run.json", tmp_path / "run.png"
+    patches = tmp_path / "run.geojson"
     proc = run_cli(
         "simulate",
         "templates/laghetti_campo.yaml",
@@ -128,8 +129,11 @@ def test_simulate_cli_writes_log_summary_plot(tmp_path: Path) -> None:
         str(summ),
         "--plot",
         str(png),
+        "--patches",
+        str(patches),
     )
     assert proc.returncode == 0, proc.stderr
+    assert "patch 0 estimate" in proc.stdout and "IoU" in proc.stdout
     records = [json.loads(line) for line in log.read_text().splitlines()]
     assert {"t", "lat", "lon", "depth", "yaw_deg", "state", "phase", "c", "wp"} <= set(records[0])
     assert records[1]["t"] == pytest.approx(0.1)
@@ -152,6 +156,50 @@ def test_simulate_cli_writes_log_summary_plot(tmp_path: Path) -> None:
         assert key in doc["score"]
     data = png.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+    # The patch as the deliverable: one Feature, scored against the true soglia region.
+    features = json.loads(patches.read_text())["features"]
+    (patch,) = [f for f in features if f["properties"]["role"] == "patch"]
+    props = patch["properties"]
+    assert patch["geometry"]["type"] == "Polygon" and props["completed"]
+    assert 150 < props["area_m2"] < 260 and props["drift_mps"] is None  # true: 205 m2
+    lon, lat = props["centroid"]
+    assert abs(lat - 43.70615) < 2e-5 and abs(lon - 10.47549) < 3e-5
+    (score,) = doc["score"]["patches"]
+    assert score["iou"] >= 0.9 and score["hausdorff_m"] <= 2.0 and abs(score["area_error"]) <= 0.1
+    # show draws it over the area; backup plans the offline circumnavigation round it.
+    shown = run_cli("show", str(patches), "-o", str(tmp_path / "patches.png"))
+    assert shown.returncode == 0, shown.stderr
+    assert "patch 0" in shown.stdout and (tmp_path / "patches.png").stat().st_size > 20_000
+    backup = run_cli(
+        "backup",
+        "templates/laghetti_campo.yaml",
+        "--patch-geojson",
+        str(patches),
+        "--margin",
+        "3",
+        "--start",
+        "43.70600,10.47500",
+        "-o",
+        str(tmp_path / "backup.plan"),
+        "--plot",
+        str(tmp_path / "backup.png"),
+    )
+    assert backup.returncode == 0, backup.stderr
+    wrong = run_cli(
+        "backup",
+        "templates/laghetti_campo.yaml",
+        "--patch-geojson",
+        str(patches),
+        "--patch-index",
+        "3",
+        "--margin",
+        "3",
+        "--start",
+        "43.70600,10.47500",
+        "-o",
+        str(tmp_path / "other.plan"),
+    )
+    assert wrong.returncode == 1 and "--patch-index 3 is out of range" in wrong.stderr
     again = run_cli(
         "simulate",
         "templates/laghetti_campo.yaml",

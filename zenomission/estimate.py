@@ -15,6 +15,7 @@ import shapely
 from zenomission.area import WorkArea
 from zenomission.geo import FastFrame, LocalFrame
 from zenomission.mission import Mission, Waypoint
+from zenomission.params import Params
 from zenomission.sim.vehicle import State, Vehicle, VehicleModel
 
 STEP_S = 0.1
@@ -36,6 +37,12 @@ def estimate_duration_s(
         vehicle.advance(STEP_S)
         t += STEP_S
     return t
+
+
+def vehicle_model(params: Params) -> VehicleModel:
+    """The vehicle's motion limits from a parameter file's envelope (``turn_rate_deg_s``,
+    ``accel_mps2``; the other limits as Zeno's): what the stubs fly and the planner plans with."""
+    return VehicleModel(max_turn_rate_dps=params.turn_rate_deg_s, max_accel_mps2=params.accel_mps2)
 
 
 def model_text(model: VehicleModel | None = None) -> str:

@@ -27,7 +27,7 @@ PHASE_COLOURS = {
 
 def run_png(result: RunResult, dpi: int = 110) -> bytes:
     """A run's picture: the work area, the virtual map, the true contours at
-    sogliaAvvicinamento and soglia, the path coloured by phase, the waypoints uploaded."""
+    sogliaAvvicinamento and soglia, the patches as estimated, the path coloured by phase."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.collections import LineCollection
     from matplotlib.figure import Figure
@@ -82,6 +82,14 @@ def run_png(result: RunResult, dpi: int = 110) -> bytes:
                 lw=1.6,
                 label=f"true {name} ({100 * level:g} %)" if k == 0 else None,
             )
+    for k, est in enumerate(result.planner.patch_estimates):
+        for g in getattr(est.region_m, "geoms", [est.region_m]):
+            if g.is_empty or not hasattr(g, "exterior"):
+                continue
+            a, b = np.asarray(g.exterior.coords).T
+            pn, pe = area.frame.local2ned(a, b)
+            ax.fill(pe, pn, color="#3182bd", alpha=0.25, zorder=1)
+            ax.plot(pe, pn, color="#08519c", lw=1.8, label="estimated patch" if k == 0 else None)
     path = path_en(result)
     if len(path) > 1:
         segs = np.stack([path[:-1], path[1:]], axis=1)
@@ -142,18 +150,35 @@ def mission_png(
     typed_ll_deg: Sequence[LatLon] | None = None,
     title: str = "",
     size_px: tuple[int, int] = (1200, 1000),
+    patches_ll: Sequence[Sequence[LatLon]] = (),
+    patch_labels: Sequence[str] = (),
+    fence_ll: Sequence[LatLon] | None = None,
 ) -> bytes:
     """A plan's picture, north up, axes in metres east/north of the first area vertex (or
     the first waypoint): the work area with its vertices in canonical order (and, when the
     file's order differs, that order in a warning colour), the circumscribed grid, the path
-    with direction arrows and waypoint names, launch and recovery points, a scale bar."""
+    with direction arrows and waypoint names, launch and recovery points, a scale bar; and
+    any patches given (rings of lat, lon deg, labelled with ``patch_labels``). ``fence_ll``
+    overrides the work area (lat, lon deg) taken from ``params`` or the mission."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     from zenomission.geo import geodetic2ned
 
-    fence = tuple(params.vertices_ll_deg) if params else (mission.fence_ll_deg if mission else ())
-    origin = (fence[0] if fence else mission.waypoints[0].ll) if mission is not None else fence[0]
+    if fence_ll is not None:
+        fence = tuple(fence_ll)
+    else:
+        fence = (
+            tuple(params.vertices_ll_deg) if params else (mission.fence_ll_deg if mission else ())
+        )
+    if mission is not None:
+        origin = fence[0] if fence else mission.waypoints[0].ll
+    elif fence:
+        origin = fence[0]
+    elif patches_ll and patches_ll[0]:
+        origin = patches_ll[0][0]
+    else:
+        raise ValueError("nothing to draw: no mission, work area or patch")
 
     def en(points: Sequence[LatLon]) -> np.ndarray:
         if not points:
@@ -204,6 +229,22 @@ def mission_png(
                 textcoords="offset points",
                 fontsize=16,
                 fontweight="bold",
+                ha="center",
+                va="center",
+            )
+    for k, ring_ll in enumerate(patches_ll):
+        ring = en(list(ring_ll))
+        if len(ring) < 3:
+            continue
+        ring = np.vstack([ring, ring[:1]])
+        ax.fill(ring[:, 0], ring[:, 1], color="#e34a33", alpha=0.35, zorder=1)
+        ax.plot(ring[:, 0], ring[:, 1], color="#b30000", lw=2, label="patch" if k == 0 else None)
+        if k < len(patch_labels):
+            ax.annotate(
+                patch_labels[k],
+                tuple(ring[:-1].mean(axis=0)),
+                fontsize=12,
+                color="#7f0000",
                 ha="center",
                 va="center",
             )

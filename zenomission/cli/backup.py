@@ -16,7 +16,7 @@ from zenomission.cli.options import (
 )
 from zenomission.cli.plan import check_start, write_and_report
 from zenomission.errors import InputError
-from zenomission.export.readers import geojson_polygon
+from zenomission.export.readers import geojson_polygon, read_patches
 from zenomission.fileio import read_text
 from zenomission.params import Params
 from zenomission.patterns.backup import backup, patch_from_circle, patch_from_ll
@@ -45,21 +45,44 @@ class PatchCircle(click.ParamType):
         return (lat, lon, radius)
 
 
-def read_patch_geojson(path: str) -> list[LatLon]:
-    """The exterior ring (lat, lon deg) of the one patch Polygon of a GeoJSON file."""
-    ring = geojson_polygon(read_text(path), path, "patch polygon")
+def read_patch_geojson(path: str, index: int | None = None) -> list[LatLon]:
+    """The exterior ring (lat, lon deg) of a patch in a GeoJSON file: of the patch
+    ``index`` of a patches file (``simulate``/``fly``/``ros --patches``; the only one when
+    ``index`` is None), else of the file's one Polygon."""
+    text = read_text(path)
+    patches = read_patches(text, path)
+    if patches:
+        if index is None and len(patches) > 1:
+            raise InputError(
+                f"{path}: holds {len(patches)} patches; choose one with --patch-index "
+                f"(0 to {len(patches) - 1})"
+            )
+        k = 0 if index is None else index
+        if not 0 <= k < len(patches):
+            raise InputError(
+                f"{path}: --patch-index {k} is out of range: the file holds "
+                f"{len(patches)} patch(es), 0 to {len(patches) - 1}"
+            )
+        ring = patches[k].ring_ll_deg
+    elif index is not None:
+        raise InputError(f"{path}: --patch-index needs a patches file; this one has no patch")
+    else:
+        ring = geojson_polygon(text, path, "patch polygon")
     if len(ring) < 4:
         raise InputError(f"{path}: the polygon needs at least 3 distinct [lon, lat] points")
     return ring
 
 
 def _patch(
-    params: Params, circle: tuple[float, float, float] | None, geojson: str | None
+    params: Params,
+    circle: tuple[float, float, float] | None,
+    geojson: str | None,
+    index: int | None,
 ) -> Polygon:
     if circle is not None:
         return patch_from_circle(params, (circle[0], circle[1]), circle[2])
     assert geojson is not None
-    return patch_from_ll(params, read_patch_geojson(geojson))
+    return patch_from_ll(params, read_patch_geojson(geojson, index))
 
 
 @click.command("backup")
@@ -76,7 +99,15 @@ def _patch(
     "geojson",
     type=click.Path(dir_okay=False),
     default=None,
-    help="Known patch as a GeoJSON Polygon ([lon, lat]).",
+    help="Known patch as a GeoJSON Polygon ([lon, lat]), or a patches file written by "
+    "simulate/fly/ros --patches.",
+)
+@click.option(
+    "--patch-index",
+    "patch_index",
+    type=click.IntRange(min=0),
+    default=None,
+    help="Which patch of a patches file (its 'index'; needed when it holds several).",
 )
 @click.option(
     "--margin",
@@ -92,6 +123,7 @@ def command(
     params_file: str,
     circle: tuple[float, float, float] | None,
     geojson: str | None,
+    patch_index: int | None,
     margin_m: float,
     start: LatLon,
     output: str,
@@ -113,13 +145,17 @@ def command(
           --margin 3 --start 43.70600,10.47500 -o backup.waypoints
       zenomission backup templates/laghetti_campo.yaml --patch-geojson templates/patch.geojson \\
           --margin 3 --start 43.70600,10.47500 -o backup.plan
+      zenomission backup templates/laghetti_campo.yaml --patch-geojson run.patches.geojson \\
+          --patch-index 0 --margin 3 --start 43.70600,10.47500 -o backup.plan
     """
     if (circle is None) == (geojson is None):
         raise click.UsageError(
             "give exactly one of --patch LAT,LON,RADIUS_M or --patch-geojson FILE"
         )
     params = load_or_exit(params_file, allow_order=True)
-    mission = backup(params, start, _patch(params, circle, geojson), margin_m)
+    patch = _patch(params, circle, geojson, patch_index)
+    mission = backup(params, start, patch, margin_m)
     check_start(mission, start)
-    write_and_report(mission, params, output, fmt, force, plot_file)
+    patch_ll = [params.area.to_geodetic(p) for p in patch.exterior.coords[:-1]]
+    write_and_report(mission, params, output, fmt, force, plot_file, patches_ll=[patch_ll])
     console.print(f"wrote {output}")

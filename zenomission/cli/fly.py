@@ -71,6 +71,7 @@ def command(
     ready_timeout_s: float,
     log_file: str,
     summary_file: str | None,
+    patches_file: str | None,
     max_time_s: float,
     connect_timeout_s: float,
     force: bool,
@@ -94,7 +95,7 @@ def command(
     """
     from zenomission.link.fly import FlyOptions, fly
 
-    check_outputs([log_file, summary_file], force)
+    check_outputs([log_file, summary_file, patches_file], force)
     params = load_or_exit(params_file, allow_order=True)
     scen = None
     if scenario_file:
@@ -115,4 +116,4 @@ def command(
     except BaseException:
         writer.abandon()
         raise
-    end_run("fly", result, writer, summary_file, force)
+    end_run("fly", result, writer, summary_file, force, patches_file=patches_file)

@@ -145,6 +145,14 @@ summary_option = click.option(
     default=None,
     help="Summary JSON (scored against the scenario's true field).",
 )
+patches_option = click.option(
+    "--patches",
+    "patches_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="GeoJSON of the patches gone round: each one's estimated soglia contour, area, "
+    "centroid, when, drift ([lon, lat]).",
+)
 max_time_option = click.option(
     "--max-time",
     "max_time_s",
@@ -157,9 +165,11 @@ max_time_option = click.option(
 
 
 def remote_run_options(f: Callable[..., Any]) -> Callable[..., Any]:
-    """--log, --summary, --max-time, --connect-timeout and --force: what ``fly`` and ``ros``
-    share."""
-    return log_option(summary_option(max_time_option(connect_timeout_option(force_option(f)))))
+    """--log, --summary, --patches, --max-time, --connect-timeout and --force: what ``fly``
+    and ``ros`` share."""
+    return log_option(
+        summary_option(patches_option(max_time_option(connect_timeout_option(force_option(f)))))
+    )
 
 
 @contextlib.contextmanager
@@ -194,19 +204,25 @@ def end_run(
     summary_file: str | None,
     force: bool,
     extra: str = "",
+    patches_file: str | None = None,
 ) -> None:
-    """Close an online run's log (``simulate``, ``fly``, ``ros``), write its summary, say
-    how it ended, and exit: 0 only for a mission flown to its end; 1 if it was cut short
-    (time limit, a vehicle that refused, a pilot who took over); 130 on Ctrl-C, 143 on
-    SIGTERM (the vehicle was held)."""
+    """Close an online run's log (``simulate``, ``fly``, ``ros``), write its summary and
+    its patches, say how it ended, and exit: 0 only for a mission flown to its end; 1 if it
+    was cut short (time limit, a vehicle that refused, a pilot who took over); 130 on
+    Ctrl-C, 143 on SIGTERM (the vehicle was held)."""
     import json
 
+    from zenomission.export import patches
     from zenomission.fileio import write_atomic
     from zenomission.sim.score import summary
 
     log_path = writer.close(result)
     if summary_file:
         write_atomic(summary_file, json.dumps(summary(result), indent=2) + "\n", force=force)
+    if patches_file and result.planner is not None:
+        found = result.planner.patch_estimates
+        write_atomic(patches_file, patches.render(result.params.area, found), force=force)
+        extra += f", {patches_file} ({len(found)} patch{'es' if len(found) != 1 else ''})"
     phase = result.planner.phase if result.planner else "-"
     if result.interrupted:
         click.echo(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import click
@@ -37,15 +38,23 @@ def check_start(mission: Mission, start: LatLon) -> None:
 
 
 def write_plot(
-    plot_file: str | None, mission: Mission | None, params: Params, force: bool, title: str
+    plot_file: str | None,
+    mission: Mission | None,
+    params: Params,
+    force: bool,
+    title: str,
+    patches_ll: Sequence[Sequence[LatLon]] = (),
 ) -> None:
-    """Draw the plan (or the bare area) to ``plot_file`` if one was asked for."""
+    """Draw the plan (or the bare area), and the patches given (rings of lat, lon deg), to
+    ``plot_file`` if one was asked for."""
     if plot_file:
         from zenomission.plot import mission_png
 
         write_atomic(
             plot_file,
-            mission_png(mission, params, params.vertices_as_typed, title=title),
+            mission_png(
+                mission, params, params.vertices_as_typed, title=title, patches_ll=patches_ll
+            ),
             force=force,
         )
 
@@ -57,8 +66,10 @@ def write_and_report(
     fmt: str | None,
     force: bool,
     plot_file: str | None = None,
+    patches_ll: Sequence[Sequence[LatLon]] = (),
 ) -> None:
-    """Write the mission in its format (atomically), its picture if asked, and print its summary."""
+    """Write the mission in its format (atomically), its picture if asked (with the patches
+    given, rings of lat, lon deg), and print its summary."""
     exporter = format_for(output, fmt)
     text = exporter.render(mission)
     for w in mission.warnings:
@@ -66,7 +77,14 @@ def write_and_report(
     if plot_file and Path(plot_file).exists() and not force:
         raise OutputExistsError(f"{plot_file}: exists (use --force to overwrite it)")
     write_atomic(output, text, force=force)
-    write_plot(plot_file, mission, params, force, f"{Path(params.source).name}: {mission.pattern}")
+    write_plot(
+        plot_file,
+        mission,
+        params,
+        force,
+        f"{Path(params.source).name}: {mission.pattern}",
+        patches_ll,
+    )
     f = mission_figures(mission, params)
     rows = [
         ("pattern", f["pattern"]),

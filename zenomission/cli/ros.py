@@ -48,6 +48,7 @@ def command(
     master_uri: str | None,
     log_file: str,
     summary_file: str | None,
+    patches_file: str | None,
     max_time_s: float,
     connect_timeout_s: float,
     force: bool,
@@ -66,7 +67,7 @@ def command(
     """
     from zenomission.ros.node import run_node
 
-    check_outputs([log_file, summary_file, bag_file], force)
+    check_outputs([log_file, summary_file, patches_file, bag_file], force)
     params = load_or_exit(params_file, allow_order=True)
     scen = load_scenario_or_exit(scenario_file, params) if scenario_file else None
 
@@ -91,4 +92,12 @@ def command(
     except BaseException:
         writer.abandon()
         raise
-    end_run("ros", result, writer, summary_file, force, f" and {bag_file}" if bag_file else "")
+    end_run(
+        "ros",
+        result,
+        writer,
+        summary_file,
+        force,
+        f" and {bag_file}" if bag_file else "",
+        patches_file,
+    )

@@ -20,6 +20,7 @@ from zenomission.cli.options import (
     max_time_option,
     open_log,
     params_argument,
+    patches_option,
     scenario_option,
     sigterm_as_interrupt,
     summary_option,
@@ -53,6 +54,7 @@ def check_outputs(paths: list[str | None], force: bool) -> None:
 )
 @log_option
 @summary_option
+@patches_option
 @click.option(
     "--plot",
     "plot_file",
@@ -76,6 +78,7 @@ def command(
     seed: int | None,
     log_file: str,
     summary_file: str | None,
+    patches_file: str | None,
     plot_file: str | None,
     max_time_s: float,
     mission_file: str | None,
@@ -96,7 +99,7 @@ def command(
     from zenomission.sim.run import simulate
     from zenomission.sim.score import summary
 
-    check_outputs([log_file, summary_file, plot_file], force)
+    check_outputs([log_file, summary_file, patches_file, plot_file], force)
     params = load_or_exit(params_file, allow_order=True)
     scen = load_scenario_or_exit(scenario_file, params)
     replay = None
@@ -179,6 +182,21 @@ def command(
             "-" if sc.get("mean_distance_m") is None else f"{sc['mean_distance_m']:.2f} m",
         ),
         ("max intrusion", f"{sc['max_intrusion_m']:.2f} m"),
+        *[
+            (
+                f"patch {p['index']} estimate",
+                f"{p['area_m2']:.0f} m2"
+                + (
+                    f", IoU {q['iou']:.2f} with the truth, Hausdorff {q['hausdorff_m']:.1f} m, "
+                    f"area {100 * q['area_error']:+.0f} %"
+                    if q.get("hausdorff_m") is not None
+                    else ""
+                ),
+            )
+            for p, q in zip(
+                doc["patches"], sc["patches"] or [{}] * len(doc["patches"]), strict=True
+            )
+        ],
         ("time outside area", f"{sc['time_outside_area_s']:.0f} s"),
         ("end, from recovery", f"{sc.get('final_distance_to_recovery_m', float('nan')):.1f} m"),
     ]
@@ -199,4 +217,5 @@ def command(
         summary_file,
         force,
         "".join(f", {p}" for p in (plot_file,) if p),
+        patches_file,
     )

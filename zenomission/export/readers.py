@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -300,6 +301,63 @@ def geojson_polygon(text: str, file: str, what: str = "polygon") -> list[LatLon]
                 f"{file}: ({lat}, {lon}) is not a valid lat, lon (GeoJSON is [lon, lat])"
             )
     return ring
+
+
+@dataclass(frozen=True)
+class PatchFeature:
+    """A patch of a patches file (``--patches``): its exterior ring (lat, lon deg; the
+    largest part of a MultiPolygon) and its properties."""
+
+    ring_ll_deg: list[LatLon]
+    properties: dict[str, Any]
+
+
+def _outer_ring(geometry: Any, file: str, k: int) -> list[LatLon]:
+    kind = geometry.get("type") if isinstance(geometry, dict) else None
+    coords: Any = geometry.get("coordinates") if isinstance(geometry, dict) else None
+    try:
+        if kind == "Polygon":
+            rings = [coords[0]]
+        elif kind == "MultiPolygon":
+            rings = [poly[0] for poly in coords]
+        else:
+            raise InputError(f"{file}: patch feature {k} is a {kind}, not a Polygon")
+        ring = max(
+            ([(float(p[1]), float(p[0])) for p in r] for r in rings),
+            key=lambda r: abs(_shoelace(r)),
+        )
+    except (TypeError, ValueError, IndexError, KeyError):
+        raise InputError(
+            f"{file}: patch feature {k}: coordinates are not [[lon, lat], ...] numbers"
+        ) from None
+    for lat, lon in ring:
+        if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+            raise InputError(
+                f"{file}: patch feature {k}: ({lat}, {lon}) is not a valid lat, lon "
+                "(GeoJSON is [lon, lat])"
+            )
+    return ring
+
+
+def _shoelace(ring: list[LatLon]) -> float:
+    return 0.5 * sum(
+        a[0] * b[1] - b[0] * a[1] for a, b in zip(ring, ring[1:] + ring[:1], strict=True)
+    )
+
+
+def read_patches(text: str, file: str) -> list[PatchFeature]:
+    """The ``role: patch`` features of a patches file, in order (empty if it has none)."""
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{file}:{exc.lineno}: not valid JSON ({exc.msg})") from None
+    features = doc.get("features") if isinstance(doc, dict) else None
+    out = []
+    for k, f in enumerate(features if isinstance(features, list) else []):
+        props = f.get("properties") if isinstance(f, dict) else None
+        if isinstance(props, dict) and props.get("role") == "patch":
+            out.append(PatchFeature(_outer_ring(f.get("geometry"), file, k), dict(props)))
+    return out
 
 
 PARSERS: dict[str, Callable[[str, str], Parsed]] = {

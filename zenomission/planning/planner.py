@@ -26,7 +26,7 @@ from shapely.geometry import LineString, Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import unary_union
 
-from zenomission.estimate import excursion_m
+from zenomission.estimate import excursion_m, vehicle_model
 from zenomission.geo import FastFrame, FloatArray
 from zenomission.mission import Waypoint
 from zenomission.nav import NavStatus
@@ -34,10 +34,10 @@ from zenomission.params import Params
 from zenomission.patterns.clessidra import clessidra_rombo
 from zenomission.patterns.transects import sweep_lines
 from zenomission.perception.maps import Maps
+from zenomission.perception.patch import PatchEstimate, estimate_patch
 from zenomission.planning.command import Commander
 from zenomission.planning.guard import Guard
 from zenomission.route import Router, into
-from zenomission.sim.vehicle import vehicle_model
 
 PHASES = ("explore", "approach", "circumnavigate", "reverse", "return", "done")
 #: Phases whose lists are steered stretches, replaced before their end.
@@ -190,8 +190,12 @@ class Planner:
         self.known_patches: BaseGeometry = Polygon()
         #: A fixed mission to fly instead of exploring (``simulate --mission``): no detection.
         self.replay = tuple(replay) if replay else None
-        #: Every patch gone round, as estimated (Local m).
+        #: Every patch gone round, as routes keep clear of it (Local m).
         self.patches: BaseGeometry = Polygon()
+        #: Every patch gone round, as estimated from its readings: the run's deliverable.
+        self.patch_estimates: list[PatchEstimate] = []
+        #: (t s, a m, b m, c percent) of the readings going round the patch being tracked.
+        self.patch_readings: list[tuple[float, float, float, float]] = []
         #: The last readings: (t s, c percent, a m, b m), newest last.
         self.recent: deque[tuple[float, float, float, float]] = deque(maxlen=80)
         #: (t s, a m, b m) of the last navigation fixes, to place lagged readings.
@@ -312,6 +316,8 @@ class Planner:
             d = c_pct - self.recent[-1][1]
             self.noise_var = 0.995 * self.noise_var + 0.005 * min(0.5 * d * d, 400.0)
         self.recent.append((t_s, c_pct, a, b))
+        if self.phase in ("circumnavigate", "reverse"):
+            self.patch_readings.append((t_s, a, b, c_pct))
         if not self.deciding:
             return
         if (
@@ -407,9 +413,7 @@ class Planner:
         if self.budget_s is None or self.cut_short is not None or self.phase in ("return", "done"):
             return
         home_s = (
-            RETURN_DETOUR
-            * math.dist(self.pos_local, self._recovery_local)
-            / self.params.speed_mps
+            RETURN_DETOUR * math.dist(self.pos_local, self._recovery_local) / self.params.speed_mps
             + RETURN_RESERVE_S
         )
         if self.t_s + home_s < self.budget_s:
@@ -440,6 +444,8 @@ class Planner:
         there), and log why."""
         self.event(f"time limit: {why}")
         self.outcome.notes.append(f"time limit: {why}")
+        if self.phase in STEERED:
+            self.estimate_patch(completed=False)
         if self.phase not in ("return", "done"):
             self.go_home()
 
@@ -484,6 +490,7 @@ class Planner:
                 + ("completed" if step.completed else "ended")
                 + (f": {step.note}" if step.note else "")
             )
+            self.estimate_patch(step.completed)
             self.remember_patch()
             if self.tracker.resume_after and self.remaining_exploration():
                 self.event("resuming exploration for further patches")
@@ -492,6 +499,7 @@ class Planner:
                 self.go_home()
         else:
             self.event(f"patch lost: {step.note}; resuming exploration")
+            self.patch_readings.clear()
             self.resume_exploration()
 
     def _exploration_ahead(self) -> int:
@@ -671,6 +679,24 @@ class Planner:
         if not core.is_empty or not halo.is_empty:
             self.known_patches = unary_union(
                 [self.known_patches, unary_union([core, halo]).buffer(KNOWN_PATCH_GROWTH_M)]
+            )
+
+    def estimate_patch(self, completed: bool) -> None:
+        """Estimate the patch just gone round from its readings (see
+        :mod:`zenomission.perception.patch`), keep it, and start afresh for the next."""
+        found = estimate_patch(
+            np.asarray(self.patch_readings, dtype=float).reshape(-1, 4),
+            100.0 * self.params.soglia,
+            self.tracker.patch_estimate(self),
+            self.area.polygon,
+            completed,
+        )
+        self.patch_readings.clear()
+        if found is not None and not found.region_m.is_empty:
+            self.patch_estimates.append(found)
+            self.event(
+                f"patch estimated: {found.region_m.area:.0f} m2"
+                + (", drifting" if found.drift_local_mps else "")
             )
 
     def in_known_patch(self) -> bool:

@@ -17,6 +17,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from zenomission.estimate import vehicle_model
 from zenomission.geo import FastFrame
 from zenomission.params import Params
 from zenomission.sim.field import Field
@@ -24,7 +25,7 @@ from zenomission.sim.navigation import NavErrorModel
 from zenomission.sim.run import MAX_STEP_S, NAV_HZ
 from zenomission.sim.scenario import Scenario
 from zenomission.sim.sensor import Sensor
-from zenomission.sim.vehicle import Vehicle, vehicle_model
+from zenomission.sim.vehicle import Vehicle
 
 
 class StubClock:

@@ -20,6 +20,7 @@ from collections.abc import Callable
 import numpy as np
 
 from zenomission.errors import interruption
+from zenomission.estimate import vehicle_model
 from zenomission.geo import FastFrame
 from zenomission.mission import Mission
 from zenomission.nav import NavStatus
@@ -32,7 +33,7 @@ from zenomission.sim.link import SimLink
 from zenomission.sim.navigation import NavErrorModel
 from zenomission.sim.scenario import Scenario
 from zenomission.sim.sensor import Sensor
-from zenomission.sim.vehicle import State, Vehicle, vehicle_model
+from zenomission.sim.vehicle import State, Vehicle
 
 NAV_HZ = 10.0
 #: The vehicle is integrated in steps no longer than this (s).

@@ -18,8 +18,11 @@ import contourpy
 import numpy as np
 import shapely
 from shapely.geometry import MultiLineString, Polygon
+from shapely.geometry.base import BaseGeometry
+from shapely.ops import unary_union
 
 from zenomission.geo import FloatArray
+from zenomission.perception.patch import filled_region
 from zenomission.record import RunResult
 
 SAMPLE_STEP_M = 0.25
@@ -48,6 +51,56 @@ def true_contours(
         return []
     lines = contourpy.contour_generator(xs, ys, z).lines(level_pct)
     return [np.asarray(line) for line in lines if len(line) >= 2]
+
+
+def true_region_local(result: RunResult, level_pct: float, t_s: float) -> BaseGeometry:
+    """Where the true field is at or above ``level_pct`` at ``t_s``, in Local metres
+    (a, b) of the work area, clipped to it (grid as :func:`true_contours`)."""
+    assert result.field_ is not None
+    area = result.params.area
+    x0, y0, x1, y1 = area.polygon.bounds
+    step = max(SAMPLE_STEP_M, max(x1 - x0, y1 - y0) / 800)
+    xs = np.arange(x0 - step, x1 + 2 * step, step)
+    ys = np.arange(y0 - step, y1 + 2 * step, step)
+    aa, bb = np.meshgrid(xs, ys)
+    nn, ee = area.frame.local2ned(aa, bb)
+    z = result.field_.value(nn, ee, t_s)
+    return filled_region(xs, ys, z, level_pct).intersection(area.polygon)
+
+
+def patch_scores(result: RunResult) -> list[dict[str, Any]]:
+    """Each patch estimate against the true soglia region at the middle of its
+    circumnavigation (the part of it that the estimate overlaps, or the nearest part):
+    intersection over union, Hausdorff distance (m) and area error (fraction of the true
+    area)."""
+    if result.field_ is None or result.planner is None:
+        return []
+    level = 100.0 * result.params.soglia
+    out = []
+    for est in result.planner.patch_estimates:
+        truth = true_region_local(result, level, 0.5 * (est.t_start_s + est.t_end_s))
+        parts = [g for g in getattr(truth, "geoms", [truth]) if not g.is_empty]
+        if not parts:
+            out.append({"iou": 0.0, "hausdorff_m": None, "area_error": None})
+            continue
+        touching = [g for g in parts if g.intersects(est.region_m)]
+        mine = (
+            unary_union(touching)
+            if touching
+            else min(parts, key=lambda g: g.distance(est.region_m))
+        )
+        union = mine.union(est.region_m).area
+        out.append(
+            {
+                "iou": round(float(mine.intersection(est.region_m).area / union), 4)
+                if union > 0
+                else 0.0,
+                "hausdorff_m": round(float(shapely.hausdorff_distance(mine, est.region_m)), 3),
+                "area_error": round(float(est.region_m.area / mine.area - 1.0), 4),
+                "true_area_m2": round(float(mine.area), 1),
+            }
+        )
+    return out
 
 
 def path_en(result: RunResult) -> FloatArray:
@@ -201,11 +254,27 @@ def summary(result: RunResult) -> dict[str, Any]:
         "unexplored_fraction": (
             round(result.planner.unexplored_fraction(), 4) if result.planner else None
         ),
-        "score": score(result),
+        "patches": patch_figures(result),
+        "score": {**score(result), "patches": patch_scores(result)},
     }
     if result.planner is not None:
         doc["commands"] = command_figures(result)
     return doc
+
+
+def patch_figures(result: RunResult) -> list[dict[str, Any]]:
+    """The patches gone round, as estimated (the properties of ``--patches``)."""
+    from zenomission.export.patches import patch_properties
+
+    if result.planner is None:
+        return []
+    area = result.params.area
+    out = []
+    for k, est in enumerate(result.planner.patch_estimates):
+        props = patch_properties(area, k, est)
+        props.pop("role")
+        out.append(props)
+    return out
 
 
 #: Record states in which the vehicle is not flying a list (Zeno's mission manager), or

@@ -27,13 +27,9 @@ import enum
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 from zenomission.errors import ZenoError
 from zenomission.mission import Waypoint
-
-if TYPE_CHECKING:
-    from zenomission.params import Params
 
 
 class State(enum.Enum):
@@ -73,12 +69,6 @@ class VehicleModel:
     max_accel_mps2: float = 0.25
     accept_radius_m: float = 1.0
     vertical_speed_mps: float = 0.2
-
-
-def vehicle_model(params: Params) -> VehicleModel:
-    """The stub's motion limits from a parameter file's envelope (``turn_rate_deg_s``,
-    ``accel_mps2``; the other limits as Zeno's)."""
-    return VehicleModel(max_turn_rate_dps=params.turn_rate_deg_s, max_accel_mps2=params.accel_mps2)
 
 
 def wrap_pi(angle_rad: float) -> float:

@@ -1,0 +1,111 @@
+"""The patch estimate, on known fields: a track flown outside the level, weaving as the
+tracker does, and the readings it would take."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import Point, Polygon, box
+
+from zenomission.perception.patch import estimate_patch, is_loop
+
+LEVEL = 60.0
+
+
+def gaussian(x: np.ndarray, y: np.ndarray, sigma_x: float, sigma_y: float) -> np.ndarray:
+    return 100.0 * np.exp(-0.5 * ((x / sigma_x) ** 2 + (y / sigma_y) ** 2))
+
+
+def track_round(
+    sigma_x: float, sigma_y: float, level: float, weave_m: float, drift: tuple[float, float]
+) -> np.ndarray:
+    """(t, a, b, c) of a loop on the ``level`` of an elliptic Gaussian patch, weaving across
+    it by ``weave_m`` every 6 m, at 0.5 m/s and 10 Hz, the patch drifting (m/s)."""
+    k = math.sqrt(2 * math.log(100.0 / level))
+    theta = np.linspace(0, 2 * math.pi, 4000, endpoint=False)
+    x, y = k * sigma_x * np.cos(theta), k * sigma_y * np.sin(theta)
+    s = np.concatenate([[0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
+    normal = np.column_stack([np.cos(theta) / sigma_x, np.sin(theta) / sigma_y])
+    normal /= np.hypot(*normal.T)[:, None]
+    off = weave_m * np.sin(2 * math.pi * s / 6.0)
+    x, y = x + off * normal[:, 0], y + off * normal[:, 1]
+    t = s / 0.5
+    # resample at 10 Hz
+    tt = np.arange(0, t[-1], 0.1)
+    xs, ys = np.interp(tt, t, x), np.interp(tt, t, y)
+    xs, ys = xs + drift[0] * tt, ys + drift[1] * tt
+    c = gaussian(xs - drift[0] * tt, ys - drift[1] * tt, sigma_x, sigma_y)
+    c += np.random.default_rng(1).normal(0, 0.26, len(c))
+    return np.column_stack([tt, xs + 50, ys + 50, c])
+
+
+def truth(sigma_x: float, sigma_y: float) -> Polygon:
+    k = math.sqrt(2 * math.log(100.0 / LEVEL))
+    circle = Point(50, 50).buffer(1.0, quad_segs=64)
+    return shapely.affinity.scale(circle, k * sigma_x, k * sigma_y, origin=(50, 50))
+
+
+def iou(a: Polygon, b: Polygon) -> float:
+    return float(a.intersection(b).area / a.union(b).area)
+
+
+AREA = box(0, 0, 100, 100)
+
+
+@pytest.mark.parametrize(("sx", "sy"), [(8.0, 8.0), (14.0, 5.0)])
+def test_a_loop_outside_the_level_gives_the_level(sx: float, sy: float) -> None:
+    """The track holds 51 %, 0.85 x soglia, as the robust tracker does; the estimate is the
+    60 % contour, well inside the track."""
+    r = track_round(sx, sy, 51.0, 0.4, (0.0, 0.0))
+    hint = Polygon(r[:, 1:3])
+    est = estimate_patch(r, LEVEL, hint, AREA, completed=True)
+    assert est is not None and est.completed and est.drift_local_mps is None
+    true = truth(sx, sy)
+    assert iou(hint, true) < 0.8  # the track itself is no estimate
+    assert iou(est.region_m, true) >= 0.9
+    assert shapely.hausdorff_distance(est.region_m, true) <= 1.0
+    assert est.max_reading_pct == pytest.approx(r[:, 3].max())
+
+
+def test_a_drifting_patch_is_brought_back_to_mid_loop_and_its_drift_measured() -> None:
+    r = track_round(8.0, 8.0, 51.0, 0.4, (0.03, -0.02))
+    est = estimate_patch(r, LEVEL, Polygon(r[:, 1:3]), AREA, completed=True)
+    assert est is not None and est.drift_local_mps is not None
+    assert est.drift_local_mps == pytest.approx((0.03, -0.02), abs=0.006)
+    mid = 0.5 * (r[0, 0] + r[-1, 0])
+    true = shapely.affinity.translate(truth(8.0, 8.0), 0.03 * mid, -0.02 * mid)
+    assert iou(est.region_m, true) >= 0.9
+
+
+def test_an_arc_from_border_to_border_is_closed_by_the_border() -> None:
+    """A patch cut by the area's border at x = 50: the vehicle goes round the part inside,
+    to the border, and back along its own track."""
+    r = track_round(8.0, 8.0, 51.0, 0.4, (0.0, 0.0))
+    area = box(0, 0, 50, 100)
+    # From the top touch round the west side to the bottom touch, then back.
+    out = r[r[:, 1] < 49.0]
+    back = out[::-1].copy()
+    back[:, 0] = out[-1, 0] + (out[-1, 0] - out[::-1, 0])
+    r2 = np.vstack([out, back[1:]])
+    hint = Polygon(out[:, 1:3]).intersection(area)
+    est = estimate_patch(r2, LEVEL, hint, area, completed=True)
+    assert est is not None
+    true = truth(8.0, 8.0).intersection(area)
+    assert iou(est.region_m, true) >= 0.85
+
+
+def test_is_loop_tells_a_loop_from_out_and_back() -> None:
+    theta = np.linspace(0, 2 * math.pi, 200)
+    loop = np.column_stack([10 * np.cos(theta), 10 * np.sin(theta)])
+    half = loop[:100]
+    assert is_loop(loop)
+    assert not is_loop(np.vstack([half, half[::-1]]))
+    assert not is_loop(half)
+
+
+def test_too_few_readings_give_no_estimate() -> None:
+    r = track_round(8.0, 8.0, 51.0, 0.4, (0.0, 0.0))[:5]
+    assert estimate_patch(r, LEVEL, Polygon(), AREA, completed=True) is None

@@ -1,0 +1,344 @@
+"""The patch itself, estimated from the readings taken while going round it.
+
+The vehicle goes round a patch outside its ``soglia`` contour (the robust tracker holds a
+lower level, so as not to enter it), weaving a little across the level as it steers. The
+estimate moves each point of the track to where the readings say the level is:
+
+1. the track's mean line is a moving mean over ``WINDOW_M`` of path each side; it says
+   which way is across, and the patch's side is the one the tracker's region is on;
+2. the gradient towards the patch is fitted to the readings in short windows of path
+   (the tracker's weave across the level spans them; see :func:`_cross_gradient`);
+3. each reading's position moves across the track, towards the patch, by
+   ``(level - c) / gradient`` (at most ``MAX_SHIFT_M``), and the moved points are
+   smoothed along the path (``SMOOTH_M`` each side).
+
+The moved points, in the order flown, make the contour. A drifting patch is gone round
+while it moves: its drift is fitted (a circle whose centre moves at a constant velocity)
+and, when it is clear, the points are brought back to the middle of the circumnavigation.
+
+Coordinates are Local metres (a, b) of the work area, time in seconds, readings percent.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
+
+from zenomission.geo import FloatArray
+
+#: Half-width (m of path) of the moving mean that smooths the track and the readings.
+SMOOTH_M = 2.0
+#: Half-width (m of path) of the moving mean that gives the track's mean line.
+WINDOW_M = 5.0
+#: The gradient is fitted in windows this long (m of path) each side, every FIT_EVERY_M.
+FIT_HALF_M = 3.0
+FIT_EVERY_M = 1.0
+#: A window whose weave (RMS across the track's bend, m) is below this cannot tell the
+#: gradient.
+MIN_WEAVE_M = 0.02
+#: The gradient is taken at least this (percent per m): a shift of at most level / it.
+MIN_GRADIENT_PCT_M = 2.0
+#: No point moves further than this (m).
+MAX_SHIFT_M = 4.0
+#: A drift is applied when it moves the patch at least this far (m) during the loop and
+#: the moving circle fits at least DRIFT_GAIN times better than a fixed one.
+DRIFT_MIN_M = 1.5
+DRIFT_GAIN = 1.5
+
+
+@dataclass(frozen=True)
+class Contour:
+    """The estimated level along the track: points (N, 2) Local m in the order flown, the
+    unit normal (N, 2) towards the patch, the time (s) of each, and the cross-track gradient
+    (percent per m) used."""
+
+    points_m: FloatArray
+    inward: FloatArray
+    t_s: FloatArray
+    gradient_pct_m: float
+
+
+def _moving_mean(s_m: FloatArray, values: FloatArray, half_m: float) -> FloatArray:
+    """Mean of ``values`` (N, k) over the samples within ``half_m`` of path of each."""
+    csum = np.vstack([np.zeros((1, values.shape[1])), np.cumsum(values, axis=0)])
+    lo = np.searchsorted(s_m, s_m - half_m, side="left")
+    hi = np.searchsorted(s_m, s_m + half_m, side="right")
+    out: FloatArray = (csum[hi] - csum[lo]) / (hi - lo)[:, None]
+    return out
+
+
+def level_contour(readings: FloatArray, level_pct: float, inside: BaseGeometry) -> Contour | None:
+    """The ``level_pct`` contour next to a track (see the module docstring).
+
+    ``readings`` is (N, 4): t (s), a, b (Local m, where the water was sensed), c (percent),
+    in time order. ``inside`` is a region on the patch's side of the track (the tracker's
+    own estimate), to tell which way the patch lies. None for fewer than 10 readings or a
+    track shorter than 2 SMOOTH_M.
+    """
+    r = np.asarray(readings, dtype=float)
+    if len(r) < 10:
+        return None
+    pts = r[:, 1:3]
+    step = np.hypot(*np.diff(pts, axis=0).T)
+    keep = np.concatenate([[True], step > 1e-3])  # standing still adds nothing
+    r, pts = r[keep], pts[keep]
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+    if len(r) < 10 or s[-1] < 2 * SMOOTH_M:
+        return None
+    centre = _moving_mean(s, pts, WINDOW_M)
+    inward = inward_normals(centre, s, inside)
+    if inward is None:
+        return None
+    gradient, pooled = _cross_gradient(s, pts, r[:, 3], inward)
+    shift = np.clip((level_pct - r[:, 3]) / gradient, -MAX_SHIFT_M, MAX_SHIFT_M)
+    level = _moving_mean(s, pts + shift[:, None] * inward, SMOOTH_M)
+    return Contour(level, inward, r[:, 0].copy(), pooled)
+
+
+def _cross_gradient(
+    s_m: FloatArray, pts_m: FloatArray, c_pct: FloatArray, inward: FloatArray
+) -> tuple[FloatArray, float]:
+    """The gradient towards the patch (percent per m) at each reading, and their median.
+
+    In windows of FIT_HALF_M of path each side, every FIT_EVERY_M, the readings are fitted
+    with ``c = c0 + g_t t + g_n n + q t^2`` in the window's along/across coordinates (t, n):
+    the ``t^2`` term takes up the bend of the track (along a bent level the positions
+    spread across it while c does not change), so that ``g_n`` comes from the weave alone.
+    A window whose weave is too small to tell (MIN_WEAVE_M), or whose slope is under
+    MIN_GRADIENT_PCT_M, takes the median of the others; each is kept within a factor 2 of
+    it. A reading takes its nearest window's."""
+    centres = np.arange(s_m[0] + FIT_HALF_M, s_m[-1] - FIT_HALF_M + 1e-9, FIT_EVERY_M)
+    if len(centres) == 0:
+        centres = np.array([0.5 * (s_m[0] + s_m[-1])])
+    g = np.full(len(centres), np.nan)
+    for w, s0 in enumerate(centres):
+        k = min(int(np.searchsorted(s_m, s0)), len(s_m) - 1)
+        lo, hi = np.searchsorted(s_m, [s0 - FIT_HALF_M, s0 + FIT_HALF_M])
+        d = pts_m[lo : hi + 1] - pts_m[k]
+        if len(d) < 8:
+            continue
+        n_hat = inward[k]
+        t = d @ np.array([n_hat[1], -n_hat[0]])
+        n = d @ n_hat
+        if float(np.std(n - np.polyval(np.polyfit(t, n, 2), t))) < MIN_WEAVE_M:
+            continue
+        design = np.column_stack([np.ones_like(t), t, n, t * t])
+        coef, *_ = np.linalg.lstsq(design, c_pct[lo : hi + 1], rcond=None)
+        if coef[2] >= MIN_GRADIENT_PCT_M:
+            g[w] = coef[2]
+    ok = np.isfinite(g)
+    median = float(np.median(g[ok])) if ok.any() else MIN_GRADIENT_PCT_M
+    g = np.clip(np.where(ok, g, median), median / 2, median * 2)
+    nearest = np.clip(np.round((s_m - centres[0]) / FIT_EVERY_M).astype(int), 0, len(g) - 1)
+    out: FloatArray = g[nearest]
+    return out, median
+
+
+def inward_normals(
+    line_m: FloatArray, s_m: FloatArray, inside: BaseGeometry, probe_m: float = 1.0
+) -> FloatArray | None:
+    """Unit normals (N, 2) of a line of points (m, path length ``s_m``) pointing to the
+    side where ``inside`` is: the side whose probe ``probe_m`` away lies in it while the
+    other side's does not; where neither or both do (a tight bend), the nearest point's
+    that could tell. None if no point could."""
+    import shapely
+
+    if inside.is_empty:
+        return None
+    tangent = np.gradient(line_m, s_m, axis=0)
+    tangent /= np.maximum(np.hypot(*tangent.T), 1e-9)[:, None]
+    normal = np.column_stack([-tangent[:, 1], tangent[:, 0]])
+    plus = shapely.contains_xy(inside, *(line_m + probe_m * normal).T)
+    minus = shapely.contains_xy(inside, *(line_m - probe_m * normal).T)
+    sign = np.where(plus & ~minus, 1.0, np.where(minus & ~plus, -1.0, 0.0))
+    known = np.flatnonzero(sign != 0)
+    if len(known) == 0:
+        return None
+    nearest = known[np.clip(np.searchsorted(known, np.arange(len(sign))), 0, len(known) - 1)]
+    out: FloatArray = normal * sign[nearest][:, None]
+    return out
+
+
+def fit_drift(points_m: FloatArray, t_s: FloatArray) -> tuple[FloatArray, float, float] | None:
+    """A circle whose centre moves at a constant velocity, fitted to contour points (m)
+    at times (s): (velocity (2,) m/s Local, RMS residual m, the fixed circle's RMS residual
+    m), or None when there are too few points or the fit fails."""
+    p = np.asarray(points_m, dtype=float)
+    t = np.asarray(t_s, dtype=float) - float(np.mean(t_s))
+    if len(p) < 20:
+        return None
+    centre = p.mean(axis=0)
+    radius = float(np.mean(np.hypot(*(p - centre).T)))
+    fixed_rms = float(np.sqrt(np.mean((np.hypot(*(p - centre).T) - radius) ** 2)))
+    x = np.array([centre[0], centre[1], 0.0, 0.0, radius])
+    for _ in range(30):  # Gauss-Newton on |p - (c + v t)| - R
+        d = p - (x[:2] + np.outer(t, x[2:4]))
+        rho = np.maximum(np.hypot(*d.T), 1e-9)
+        u = d / rho[:, None]
+        jac = np.column_stack([-u, -u * t[:, None], -np.ones(len(p))])
+        step, *_ = np.linalg.lstsq(jac, -(rho - x[4]), rcond=None)
+        x = x + step
+        if float(np.abs(step).max()) < 1e-6:
+            break
+    d = p - (x[:2] + np.outer(t, x[2:4]))
+    rms = float(np.sqrt(np.mean((np.hypot(*d.T) - x[4]) ** 2)))
+    if not np.all(np.isfinite(x)) or x[4] <= 0:
+        return None
+    return x[2:4].copy(), rms, fixed_rms
+
+
+def is_loop(points_m: FloatArray) -> bool:
+    """Whether a contour (points in the order flown, m) closes on itself: its ends within
+    CLOSED_M and its heading turned through at least 1.5 pi (an arc flown out and back
+    to the border turns through about pi)."""
+    p = np.asarray(points_m, dtype=float)
+    if len(p) < 3 or math.dist(p[0], p[-1]) > CLOSED_M:
+        return False
+    d = np.diff(p, axis=0)
+    d = d[np.hypot(*d.T) > 1e-6]
+    heading = np.arctan2(d[:, 1], d[:, 0])
+    turns = (np.diff(heading) + math.pi) % (2 * math.pi) - math.pi
+    return abs(float(turns.sum())) >= 1.5 * math.pi
+
+
+def contour_region(points_m: FloatArray) -> BaseGeometry:
+    """The region (Local m) a closed contour's points enclose: the largest valid piece."""
+    from shapely.validation import make_valid
+
+    if len(points_m) < 3:
+        return Polygon()
+    return contour_region_of(make_valid(Polygon(points_m)))
+
+
+def contour_region_of(region: BaseGeometry) -> BaseGeometry:
+    """The largest polygon of a geometry (empty if it has none)."""
+    parts = [g for g in getattr(region, "geoms", [region]) if isinstance(g, Polygon)]
+    if not parts:
+        return Polygon()
+    best = max(parts, key=lambda g: g.area)
+    return best if best.area > 0 else Polygon()
+
+
+def drift_applies(
+    velocity_mps: FloatArray, rms_m: float, fixed_rms_m: float, span_s: float
+) -> bool:
+    """Whether a fitted drift is clear enough to correct for (see DRIFT_MIN_M, DRIFT_GAIN)."""
+    moved = float(math.hypot(*velocity_mps)) * span_s
+    return moved >= DRIFT_MIN_M and fixed_rms_m >= DRIFT_GAIN * max(rms_m, 1e-6)
+
+
+#: A contour whose ends are this close (m), and that turned through a full circle, is a
+#: closed loop; otherwise an arc that ends at the work area's border (gone out and back).
+CLOSED_M = 8.0
+#: An arc's region is opened by this much (m): thinner slivers go.
+OPENING_M = 0.5
+#: The region is rasterised at this step (m) before it is traced.
+RASTER_STEP_M = 0.25
+
+
+@dataclass(frozen=True)
+class PatchEstimate:
+    """A patch gone round, as estimated: its ``soglia`` region (Local m, clipped to the
+    work area), when it was gone round (s), whether the loop closed, the highest reading
+    (percent), its drift (Local m/s, None when none was clear) and the cross-track
+    gradient (percent per m) the estimate used."""
+
+    region_m: BaseGeometry
+    t_start_s: float
+    t_end_s: float
+    completed: bool
+    max_reading_pct: float
+    drift_local_mps: tuple[float, float] | None
+    gradient_pct_m: float
+
+
+def filled_region(xs: FloatArray, ys: FloatArray, z: FloatArray, level: float) -> BaseGeometry:
+    """Where the grid values ``z`` (shape (len(ys), len(xs))) are at or above ``level``, as
+    polygons in the grid's coordinates (holes kept)."""
+    import contourpy
+    from shapely.ops import unary_union
+
+    if not np.any(z >= level):
+        return Polygon()
+    gen = contourpy.contour_generator(xs, ys, z, fill_type="OuterOffset")
+    filled = gen.filled(level, np.inf)
+    points: list[Any] = list(filled[0] or [])
+    offsets: list[Any] = list(filled[1] or [])
+    polys = []
+    for pts, offs in zip(points, offsets, strict=True):
+        rings = [pts[offs[k] : offs[k + 1]] for k in range(len(offs) - 1)]
+        rings = [r for r in rings if len(r) >= 4]
+        if rings:
+            polys.append(Polygon(rings[0], rings[1:]))
+    return unary_union(polys).buffer(0) if polys else Polygon()
+
+
+def region_from_contour(
+    points_m: FloatArray, inward: FloatArray, reach: BaseGeometry
+) -> BaseGeometry:
+    """The patch side of contour points (Local m) with their unit normals towards the
+    patch: every point of ``reach`` whose nearest contour point sees it on its patch side
+    (rasterised at RASTER_STEP_M). It works for a closed loop and for an arc that ends at
+    the work area's border alike."""
+    import shapely
+
+    if reach.is_empty or len(points_m) < 3:
+        return Polygon()
+    x0, y0, x1, y1 = reach.bounds
+    xs = np.arange(x0 - RASTER_STEP_M, x1 + 2 * RASTER_STEP_M, RASTER_STEP_M)
+    ys = np.arange(y0 - RASTER_STEP_M, y1 + 2 * RASTER_STEP_M, RASTER_STEP_M)
+    gx, gy = np.meshgrid(xs, ys)
+    flat = np.column_stack([gx.ravel(), gy.ravel()])
+    tree = shapely.STRtree(shapely.points(points_m))
+    nearest = tree.query_nearest(shapely.points(flat), all_matches=False)[1]
+    side = np.einsum("ij,ij->i", flat - points_m[nearest], inward[nearest])
+    side[~shapely.contains_xy(reach, flat[:, 0], flat[:, 1])] = -1.0
+    return filled_region(xs, ys, side.reshape(gx.shape), 0.0)
+
+
+def estimate_patch(
+    readings: FloatArray,
+    level_pct: float,
+    hint: BaseGeometry,
+    area_polygon: BaseGeometry,
+    completed: bool,
+) -> PatchEstimate | None:
+    """The patch a track went round (see the module docstring): ``readings`` (N, 4) t s,
+    a, b Local m, c percent, in time order; ``hint`` the tracker's own estimate (the
+    region its track encloses); None when the readings are too few to say."""
+    r = np.asarray(readings, dtype=float)
+    if len(r) == 0:
+        return None
+    contour = level_contour(r, level_pct, hint)
+    if contour is None:
+        return None
+    pts, t = contour.points_m, contour.t_s
+    drift: tuple[float, float] | None = None
+    if completed:
+        fit = fit_drift(pts, t)
+        if fit is not None and drift_applies(fit[0], fit[1], fit[2], float(t[-1] - t[0])):
+            v = fit[0]
+            drift = (float(v[0]), float(v[1]))
+            pts = pts - np.outer(t - 0.5 * (t[0] + t[-1]), v)
+    if completed and is_loop(pts):
+        region = contour_region(pts)
+    else:
+        reach = hint.buffer(MAX_SHIFT_M).intersection(area_polygon)
+        # An opening drops the slivers that the ends of the arc see along the border.
+        opened = region_from_contour(pts, contour.inward, reach).buffer(-OPENING_M)
+        region = contour_region_of(opened.buffer(OPENING_M))
+    region = region.intersection(area_polygon)
+    return PatchEstimate(
+        region_m=region,
+        t_start_s=float(r[0, 0]),
+        t_end_s=float(r[-1, 0]),
+        completed=completed,
+        max_reading_pct=float(r[:, 3].max()),
+        drift_local_mps=drift,
+        gradient_pct_m=contour.gradient_pct_m,
+    )
