@@ -10,7 +10,7 @@ import pytest
 import shapely
 from shapely.geometry import Point, Polygon, box
 
-from zenomission.perception.patch import estimate_patch, is_loop
+from zenomission.perception.patch import estimate_patch
 
 LEVEL = 60.0
 
@@ -95,15 +95,6 @@ def test_an_arc_from_border_to_border_is_closed_by_the_border() -> None:
     assert est is not None
     true = truth(8.0, 8.0).intersection(area)
     assert iou(est.region_m, true) >= 0.85
-
-
-def test_is_loop_tells_a_loop_from_out_and_back() -> None:
-    theta = np.linspace(0, 2 * math.pi, 200)
-    loop = np.column_stack([10 * np.cos(theta), 10 * np.sin(theta)])
-    half = loop[:100]
-    assert is_loop(loop)
-    assert not is_loop(np.vstack([half, half[::-1]]))
-    assert not is_loop(half)
 
 
 def test_too_few_readings_give_no_estimate() -> None:

@@ -25,8 +25,20 @@ COLUMNS = (
     "circ_over_lower_bound",
     "mission_time_s",
     "return_reached",
+    "final_distance_m",
     "timed_out",
+    "patch_iou",
+    "patch_hausdorff_m",
+    "patch_area_error",
 )
+
+
+def _values(rows: Sequence[dict[str, Any]], key: str) -> list[float]:
+    """Every number of a ";"-joined column (one per patch gone round), over the rows."""
+    out: list[float] = []
+    for r in rows:
+        out += [float(v) for v in str(r.get(key) or "").split(";") if v not in ("", "None")]
+    return out
 
 
 def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -87,6 +99,14 @@ def targets(rows: Sequence[dict[str, Any]]) -> list[tuple[str, str, bool]]:
     ratios = [r["circ_over_lower_bound"] for r in rows if r["circ_over_lower_bound"] is not None]
     med = statistics.median(ratios) if ratios else float("nan")
     home = sum(r["return_reached"] for r in rows) / n
+    far_out = sum(1 for r in rows if float(r.get("max_outside_m") or 0) > 0.5)
+    near_home = sum(1 for r in rows if float(r.get("final_distance_m") or math.inf) <= 3.0) / n
+    ious = _values(rows, "patch_iou")
+    hausdorff = _values(rows, "patch_hausdorff_m")
+    errors = _values(rows, "patch_area_error")
+    iou_med = statistics.median(ious) if ious else float("nan")
+    h_med = statistics.median(hausdorff) if hausdorff else float("nan")
+    close_area = sum(1 for e in errors if abs(e) <= 0.15) / len(errors) if errors else float("nan")
     return [
         ("completion >= 95 % of missions", f"{100 * completed:.1f} %", completed >= 0.95),
         ("0 missions outside the work area", f"{outside}", outside == 0),
@@ -94,6 +114,19 @@ def targets(rows: Sequence[dict[str, Any]]) -> list[tuple[str, str, bool]]:
         ("mean distance to the contour <= 1.5 m", f"{mean_d:.2f} m", mean_d <= 1.5),
         ("circumnavigation time <= 1.5 x lower bound (median)", f"{med:.2f} x", med <= 1.5),
         ("recovery point reached in 100 % of missions", f"{100 * home:.1f} %", home == 1.0),
+        ("0 missions more than 0.5 m outside the area", f"{far_out}", far_out == 0),
+        ("recovery point within 3 m in >= 95 %", f"{100 * near_home:.1f} %", near_home >= 0.95),
+        (
+            f"patch estimate IoU >= 0.85 (median of {len(ious)})",
+            f"{iou_med:.3f}",
+            iou_med >= 0.85,
+        ),
+        ("patch estimate Hausdorff <= 2 m (median)", f"{h_med:.2f} m", h_med <= 2.0),
+        (
+            "patch area error <= 15 % in >= 90 %",
+            f"{100 * close_area:.1f} %",
+            close_area >= 0.9,
+        ),
     ]
 
 

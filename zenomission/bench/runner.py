@@ -73,5 +73,19 @@ def run_mission(params_path: str, scenario_path: str, tracker: str) -> dict[str,
         "circ_over_lower_bound": None if ratio is None else round(ratio, 3),
         "mission_time_s": doc["duration_s"],
         "return_reached": bool(doc["finished"] and final <= 2.0),
+        "final_distance_m": None if math.isinf(final) else final,
         "timed_out": doc["timed_out"],
+        # One value per completed circumnavigation, ";"-joined (see report._values).
+        **{
+            column: ";".join(
+                str(q[key])
+                for p, q in zip(doc["patches"], sc["patches"], strict=True)
+                if p["completed"] and q.get(key) is not None
+            )
+            for column, key in (
+                ("patch_iou", "iou"),
+                ("patch_hausdorff_m", "hausdorff_m"),
+                ("patch_area_error", "area_error"),
+            )
+        },
     }

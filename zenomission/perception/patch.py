@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from shapely.geometry import Polygon
+from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from zenomission.geo import FloatArray
@@ -48,7 +48,9 @@ MAX_SHIFT_M = 4.0
 #: A drift is applied when it moves the patch at least this far (m) during the loop and
 #: the moving circle fits at least DRIFT_GAIN times better than a fixed one.
 DRIFT_MIN_M = 1.5
-DRIFT_GAIN = 1.5
+#: A fit drifting faster than this (m/s) has diverged.
+MAX_DRIFT_MPS = 1.0
+DRIFT_GAIN = 4.0
 
 
 @dataclass(frozen=True)
@@ -125,6 +127,8 @@ def _cross_gradient(
         n_hat = inward[k]
         t = d @ np.array([n_hat[1], -n_hat[0]])
         n = d @ n_hat
+        if float(np.ptp(t)) < FIT_HALF_M:  # the vehicle turned on the spot: no window
+            continue
         if float(np.std(n - np.polyval(np.polyfit(t, n, 2), t))) < MIN_WEAVE_M:
             continue
         design = np.column_stack([np.ones_like(t), t, n, t * t])
@@ -183,6 +187,8 @@ def fit_drift(points_m: FloatArray, t_s: FloatArray) -> tuple[FloatArray, float,
         jac = np.column_stack([-u, -u * t[:, None], -np.ones(len(p))])
         step, *_ = np.linalg.lstsq(jac, -(rho - x[4]), rcond=None)
         x = x + step
+        if not np.all(np.isfinite(x)) or float(np.hypot(x[2], x[3])) > MAX_DRIFT_MPS:
+            return None  # diverged: no circle moving at a patch's pace fits
         if float(np.abs(step).max()) < 1e-6:
             break
     d = p - (x[:2] + np.outer(t, x[2:4]))
@@ -190,20 +196,6 @@ def fit_drift(points_m: FloatArray, t_s: FloatArray) -> tuple[FloatArray, float,
     if not np.all(np.isfinite(x)) or x[4] <= 0:
         return None
     return x[2:4].copy(), rms, fixed_rms
-
-
-def is_loop(points_m: FloatArray) -> bool:
-    """Whether a contour (points in the order flown, m) closes on itself: its ends within
-    CLOSED_M and its heading turned through at least 1.5 pi (an arc flown out and back
-    to the border turns through about pi)."""
-    p = np.asarray(points_m, dtype=float)
-    if len(p) < 3 or math.dist(p[0], p[-1]) > CLOSED_M:
-        return False
-    d = np.diff(p, axis=0)
-    d = d[np.hypot(*d.T) > 1e-6]
-    heading = np.arctan2(d[:, 1], d[:, 0])
-    turns = (np.diff(heading) + math.pi) % (2 * math.pi) - math.pi
-    return abs(float(turns.sum())) >= 1.5 * math.pi
 
 
 def contour_region(points_m: FloatArray) -> BaseGeometry:
@@ -232,11 +224,17 @@ def drift_applies(
     return moved >= DRIFT_MIN_M and fixed_rms_m >= DRIFT_GAIN * max(rms_m, 1e-6)
 
 
-#: A contour whose ends are this close (m), and that turned through a full circle, is a
-#: closed loop; otherwise an arc that ends at the work area's border (gone out and back).
+#: A contour whose ends are this close (m), and whose polygon holds at least
+#: LOOP_AREA_FRACTION of the tracker's region, is a closed loop; otherwise an arc that ends
+#: at the work area's border (gone out and back: its polygon holds next to nothing).
 CLOSED_M = 8.0
+LOOP_AREA_FRACTION = 0.3
+#: An arc is closed by the border when both its ends are this near it (m).
+BORDER_M = 2 * MAX_SHIFT_M
 #: An arc's region is opened by this much (m): thinner slivers go.
 OPENING_M = 0.5
+#: The region's outline is simplified to this tolerance (m).
+SIMPLIFY_M = 0.05
 #: The region is rasterised at this step (m) before it is traced.
 RASTER_STEP_M = 0.25
 
@@ -325,14 +323,17 @@ def estimate_patch(
             v = fit[0]
             drift = (float(v[0]), float(v[1]))
             pts = pts - np.outer(t - 0.5 * (t[0] + t[-1]), v)
-    if completed and is_loop(pts):
-        region = contour_region(pts)
+    loop = contour_region(pts) if math.dist(pts[0], pts[-1]) <= CLOSED_M else Polygon()
+    if completed and loop.area >= LOOP_AREA_FRACTION * hint.area:
+        region = loop
+    elif max(area_polygon.exterior.distance(Point(q)) for q in (pts[0], pts[-1])) > BORDER_M:
+        return None  # neither a loop nor an arc the border closes: too little was gone round
     else:
         reach = hint.buffer(MAX_SHIFT_M).intersection(area_polygon)
         # An opening drops the slivers that the ends of the arc see along the border.
         opened = region_from_contour(pts, contour.inward, reach).buffer(-OPENING_M)
         region = contour_region_of(opened.buffer(OPENING_M))
-    region = region.intersection(area_polygon)
+    region = region.intersection(area_polygon).simplify(SIMPLIFY_M)
     return PatchEstimate(
         region_m=region,
         t_start_s=float(r[0, 0]),

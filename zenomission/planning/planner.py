@@ -15,6 +15,7 @@ list by itself is re-planned from where it is. The lists reach the vehicle throu
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -35,6 +36,7 @@ from zenomission.patterns.clessidra import clessidra_rombo
 from zenomission.patterns.transects import sweep_lines
 from zenomission.perception.maps import Maps
 from zenomission.perception.patch import PatchEstimate, estimate_patch
+from zenomission.perception.position import CurrentEstimate, PositionFilter
 from zenomission.planning.command import Commander
 from zenomission.planning.guard import Guard
 from zenomission.route import Router, into
@@ -66,6 +68,17 @@ RETURN_RESERVE_S = 30.0
 #: outside the area beyond this (m) insets them that much more, at most this many times.
 KEEP_INSIDE_TOLERANCE_M = 0.2
 KEEP_INSIDE_TRIES = 4
+#: The mission manager's states (Zeno): the current is estimated only on them.
+ZENO_STATES = ("IDLE", "READY", "RUNNING", "PAUSED", "COMPLETED")
+#: A vehicle that heads for a waypoint while the water sets it sideways at k x its speed
+#: bows off the leg by about CURVE_FACTOR x k x the leg's length (a pursuit curve): legs
+#: are cut so that the bow stays under CURVE_DEVIATION_M, never shorter than MIN_LEG_M,
+#: once the current reaches CURRENT_RATIO of the speed, after CURRENT_TRUST_S of samples.
+CURVE_FACTOR = 0.37
+CURVE_DEVIATION_M = 0.3
+MIN_LEG_M = 3.0
+CURRENT_RATIO = 0.05
+CURRENT_TRUST_S = 60.0
 
 
 @dataclass(frozen=True)
@@ -174,7 +187,14 @@ class Planner:
         self.phase = "explore"
         self.t_s = 0.0
         self.nav: NavStatus | None = None
+        #: Where the vehicle is (Local m): the reported position, its noise filtered.
         self.pos_local = (0.0, 0.0)
+        self.position_filter = PositionFilter()
+        #: The water's velocity, estimated from the track (Zeno's mission manager only: an
+        #: autopilot holds its line against the current itself).
+        self.current = CurrentEstimate(params.speed_mps)
+        #: The current (m/s) the exploration's legs were last cut for (see densify).
+        self._legs_cut_for_mps = 0.0
         self._course_rad: float | None = None
         self.last_nav_t: float | None = None
         self.silent = False
@@ -244,6 +264,56 @@ class Planner:
             for i, (la, lo) in enumerate(zip(np.atleast_1d(lat), np.atleast_1d(lon), strict=True))
         )
 
+    def current_local_mps(self) -> tuple[float, float]:
+        """The estimated current in Local axes (m/s)."""
+        cn, ce = self.current.ne_mps
+        a0, b0 = self.fast.ned2local(0.0, 0.0)
+        a1, b1 = self.fast.ned2local(cn, ce)
+        return a1 - a0, b1 - b0
+
+    def leg_step_m(self) -> float | None:
+        """How long (m) legs may be against the estimated current, None while it is too weak
+        (or not yet known) to matter."""
+        if self.current.trust_s < CURRENT_TRUST_S:
+            return None
+        k = math.hypot(*self.current.ne_mps) / self.params.speed_mps
+        if k < CURRENT_RATIO:
+            return None
+        return max(MIN_LEG_M, CURVE_DEVIATION_M / (CURVE_FACTOR * k))
+
+    def densify(self, points_local_m: Sequence[tuple[float, float]]) -> list[tuple[float, float]]:
+        """The points with legs cut to :meth:`leg_step_m` against the current (as they are
+        without one)."""
+        pts = [(float(p[0]), float(p[1])) for p in points_local_m]
+        step = self.leg_step_m()
+        if step is None or len(pts) < 2:
+            return pts
+        out = [pts[0]]
+        for a, b in itertools.pairwise(pts):
+            n = math.ceil(math.dist(a, b) / step)
+            out += [
+                (a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n)
+                for k in range(1, n + 1)
+            ]
+        return out
+
+    def _check_current(self) -> None:
+        """Exploring, re-send the rest of the exploration with legs cut for the current when
+        it first matters, or has grown by half since the legs were last cut."""
+        if self.phase != "explore" or self.replay or not self.exploration or self.commander.busy:
+            return
+        speed = math.hypot(*self.current.ne_mps)
+        if self.leg_step_m() is None or speed < 1.5 * self._legs_cut_for_mps:
+            return
+        self._legs_cut_for_mps = speed
+        cn, ce = self.current.ne_mps
+        towards = math.degrees(math.atan2(ce, cn)) % 360
+        self.event(
+            f"current estimated {speed:.2f} m/s towards {towards:.0f} deg: exploration legs "
+            f"re-sent with a waypoint every {self.leg_step_m():.1f} m"
+        )
+        self.resume_exploration()
+
     def set_phase(self, phase: str, note: str = "") -> None:
         """Change phase, logging it."""
         if phase != self.phase:
@@ -270,20 +340,23 @@ class Planner:
             )
             self.silent = False
         self.nav = nav
-        if self.params.sensor_lag_s > 0:
-            self._track.append(
-                (
-                    nav.t_s,
-                    *self.fast.ned2local(
-                        *(nav.ned_m or self.fast.ll2ned(nav.lat_deg, nav.lon_deg))
-                    ),
-                )
+        n, e = nav.ned_m if nav.ned_m is not None else self.fast.ll2ned(nav.lat_deg, nav.lon_deg)
+        # White noise on the fixes is filtered out (nothing here can see a bias).
+        n, e = self.position_filter.update(nav.t_s, n, e)
+        self.pos_local = self.fast.ned2local(n, e)
+        if nav.state in ZENO_STATES and self.phase in ("explore", "return"):
+            # Long legs only: round a patch the vehicle stops and starts too often to say.
+            self.current.update(
+                nav.t_s,
+                self.position_filter.velocity_ne_mps,
+                nav.yaw_rad,
+                thrust=nav.state == "RUNNING",
             )
+        if self.params.sensor_lag_s > 0:
+            self._track.append((nav.t_s, *self.pos_local))
         if nav.course_rad is not None and nav.speed_mps > 0.1:
             self._course_rad = nav.course_rad
         self.last_nav_t = nav.t_s
-        n, e = nav.ned_m if nav.ned_m is not None else self.fast.ll2ned(nav.lat_deg, nav.lon_deg)
-        self.pos_local = self.fast.ned2local(n, e)
 
     def sensed_at(self, t_s: float) -> tuple[float, float]:
         """Where (Local m) the water of a reading taken at ``t_s`` was: ``sensor_lag_s``
@@ -387,6 +460,7 @@ class Planner:
             self.commander.replace(self.exploration)
             self.event(f"exploration: clessidra-rombo from {self.exploration[0].name}")
         self._check_budget()
+        self._check_current()
         self.commander.step(t_s)
         if getattr(self.commander, "stalled", False):
             self._resync()
@@ -547,7 +621,8 @@ class Planner:
         every patch already gone round; points that cannot be reached that way are skipped
         (e.g. behind a patch that touches the border). Goes home if none is left."""
         if self.patches.is_empty:
-            self.commander.replace(self.waypoints(np.asarray(points_local_m, dtype=float)))
+            pts = [(float(p[0]), float(p[1])) for p in points_local_m]
+            self.commander.replace(self.waypoints(self.densify([self.pos_local, *pts])[1:]))
             return
         free = self.area.inner(self.keep_m)
         router = Router(free, self.patches, RETURN_MARGIN_M)
@@ -574,7 +649,7 @@ class Planner:
         if not routed:
             self.go_home()
             return
-        self.commander.replace(self.waypoints(routed))
+        self.commander.replace(self.waypoints(self.densify([self.pos_local, *routed])[1:]))
 
     def _route_start(self, clearance_m: float) -> tuple[FloatArray, list[tuple[float, float]]]:
         """Where a route inside the area shrunk by ``clearance_m`` begins, and the points to
@@ -605,7 +680,13 @@ class Planner:
         pts = pattern(extra)
         for _ in range(KEEP_INSIDE_TRIES):
             out = excursion_m(
-                pts, self.pos_local, self.yaw_local_rad, self.area, self.params.speed_mps, model
+                self.densify([self.pos_local, *pts])[1:],
+                self.pos_local,
+                self.yaw_local_rad,
+                self.area,
+                self.params.speed_mps,
+                model,
+                current_mps=self.current_local_mps() if self.leg_step_m() else (0.0, 0.0),
             )
             if out <= KEEP_INSIDE_TOLERANCE_M:
                 break
@@ -720,7 +801,7 @@ class Planner:
         pts = self.safe_return() if self.tracker.return_mode == "safe" else self.perimeter_return()
         self.set_phase("return")
         self.flying = None
-        self.commander.replace(self.waypoints(pts))
+        self.commander.replace(self.waypoints(self.densify([self.pos_local, *pts])[1:]))
 
     def perimeter_return(self) -> list[tuple[float, float]]:
         """The seed's return: to the nearest vertex, then along the perimeter to WP0, then recovery."""

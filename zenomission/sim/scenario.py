@@ -131,6 +131,17 @@ def _number_in(
     return num
 
 
+def _peak(rd: Reader, key: str, where: str, item: dict[str, Any]) -> float | None:
+    """A patch's ``peak`` (percent in (0, 100], default 100); None (and an error) if bad."""
+    peak = _number_in(
+        rd, key, item.get("peak", 100), f"{where} peak", "a percentage in (0, 100]", positive=True
+    )
+    if peak is not None and peak > 100:
+        rd.out.error(rd.line(key), key, f"{where} peak is {peak:g}", "a percentage in (0, 100]")
+        return None
+    return peak
+
+
 def _polygon(rd: Reader, index: int, item: dict[str, Any]) -> PolygonPatch | None:
     """``{polygon: [[lat, lon], ...], peak, falloff_m}``; None (and an error) if bad."""
     key = "patches"
@@ -159,12 +170,7 @@ def _polygon(rd: Reader, index: int, item: dict[str, Any]) -> PolygonPatch | Non
         why = "crosses itself" if not ring.is_valid else "has no area"
         rd.out.error(rd.line(key), key, f"{where} polygon {why}", expected)
         return None
-    peak = _number_in(
-        rd, key, item.get("peak", 100), f"{where} peak", "a percentage in (0, 100]", positive=True
-    )
-    if peak is not None and peak > 100:
-        rd.out.error(rd.line(key), key, f"{where} peak is {peak:g}", "a percentage in (0, 100]")
-        peak = None
+    peak = _peak(rd, key, where, item)
     falloff = _number_in(
         rd, key, item.get("falloff_m", 3.0), f"{where} falloff_m", "metres, > 0", positive=True
     )
@@ -200,12 +206,7 @@ def _blob(rd: Reader, index: int, item: Any) -> Blob | None:
     center = read_latlon(sub, label)
     if center is None:
         return None
-    peak = _number_in(
-        rd, key, item.get("peak", 100), f"{where} peak", "a percentage in (0, 100]", positive=True
-    )
-    if peak is not None and peak > 100:
-        rd.out.error(rd.line(key), key, f"{where} peak is {peak:g}", "a percentage in (0, 100]")
-        peak = None
+    peak = _peak(rd, key, where, item)
     sigma = item.get("sigma")
     if isinstance(sigma, int | float) and not isinstance(sigma, bool):
         sigma = [sigma, sigma]

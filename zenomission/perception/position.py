@@ -1,0 +1,134 @@
+"""The planner's estimate of where the vehicle is, from the positions it reports.
+
+A reported position is wrong by a bias (which nothing here can see), a random walk (the
+same), and white noise on each fix, which a filter can take out: a constant-velocity
+Kalman filter per axis (north, east), its process noise a white acceleration of
+``ACCEL_STD_MPS2``, its measurement noise estimated from the fixes themselves (the mean
+square of the innovations less what the filter expects of them). With clean fixes the
+estimated noise is nil and the filter returns the fixes as they are; with 0.5 m of
+noise on each fix at 10 Hz it keeps about a third of it.
+
+:class:`CurrentEstimate` tells the water's velocity from the same track: over ground
+against through the water (the heading times the cruise speed while the vehicle runs
+straight, nothing while it stands without thrust).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: The white acceleration (m/s2, standard deviation) the vehicle's motion is allowed.
+ACCEL_STD_MPS2 = 0.3
+#: The innovations' mean square is an exponential mean over about 1 / this many fixes.
+NOISE_RATE = 0.02
+#: A fix this long (s) after the last starts the filter afresh.
+RESTART_S = 2.0
+
+
+class PositionFilter:
+    """Filters reported (north, east) positions (m) taken at increasing times (s)."""
+
+    def __init__(self) -> None:
+        self.t_s: float | None = None
+        self.x = np.zeros((2, 2))  # per axis: position m, velocity m/s
+        self.p = np.zeros((2, 2, 2))
+        #: The fixes' noise variance (m2), as estimated.
+        self.noise_var_m2 = 0.0
+        self._innov_ms = 0.0
+
+    def update(self, t_s: float, n_m: float, e_m: float) -> tuple[float, float]:
+        """Take a fix and return the filtered (north, east) position (m)."""
+        z = np.array([n_m, e_m])
+        if self.t_s is None or t_s - self.t_s > RESTART_S or t_s <= self.t_s:
+            fresh = self.t_s is None or t_s - self.t_s > RESTART_S
+            self.t_s = t_s
+            if fresh:
+                self.x = np.column_stack([z, np.zeros(2)])
+                self.p = np.tile(np.diag([max(self.noise_var_m2, 1e-6), 1.0]), (2, 1, 1))
+            return float(self.x[0, 0]), float(self.x[1, 0])
+        dt = t_s - self.t_s
+        self.t_s = t_s
+        f = np.array([[1.0, dt], [0.0, 1.0]])
+        q = ACCEL_STD_MPS2**2 * np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]])
+        x = self.x @ f.T
+        p = f @ self.p @ f.T + q
+        innov = z - x[:, 0]
+        expected = float(np.mean(p[:, 0, 0]))
+        self._innov_ms += NOISE_RATE * (float(np.mean(innov**2)) - self._innov_ms)
+        self.noise_var_m2 = max(0.0, self._innov_ms - expected)
+        r = max(self.noise_var_m2, 1e-8)
+        gain = p[:, :, 0] / (p[:, 0, 0] + r)[:, None]  # (axis, state)
+        self.x = x + gain * innov[:, None]
+        self.p = p - gain[:, :, None] * p[:, None, 0, :]
+        return float(self.x[0, 0]), float(self.x[1, 0])
+
+    @property
+    def velocity_ne_mps(self) -> tuple[float, float]:
+        """The filtered velocity over ground (north, east m/s)."""
+        return float(self.x[0, 1]), float(self.x[1, 1])
+
+    @property
+    def noise_std_m(self) -> float:
+        """The fixes' noise (m, standard deviation), as estimated."""
+        return math.sqrt(self.noise_var_m2)
+
+
+#: The current estimate is an exponential mean over this long (s) of samples.
+CURRENT_TIME_S = 30.0
+#: A vehicle without thrust is sampled after it has stood this long (s).
+STAND_S = 4.0
+#: A sample is taken only while the heading turns slower than this (rad/s).
+STRAIGHT_RAD_S = 0.05
+
+
+class CurrentEstimate:
+    """The water's velocity (north, east m/s), from the filtered track: while the vehicle
+    stands without thrust, its velocity over ground; while it runs straight, its velocity
+    over ground less ``cruise_mps`` along its heading. ``trust_s`` says how many seconds
+    of samples it holds (0: none yet)."""
+
+    def __init__(self, cruise_mps: float) -> None:
+        self.cruise_mps = cruise_mps
+        self.ne_mps = (0.0, 0.0)
+        self.trust_s = 0.0
+        self._last: tuple[float, float] | None = None  # t s, yaw rad
+        self._standing_since: float | None = None
+
+    def update(
+        self, t_s: float, ground_ne_mps: tuple[float, float], yaw_rad: float, thrust: bool
+    ) -> None:
+        """One navigation fix: time (s), velocity over ground (north, east m/s), heading
+        (rad clockwise from north), whether the vehicle is driving itself through the water."""
+        last, self._last = self._last, (t_s, yaw_rad)
+        if last is None or t_s <= last[0] or t_s - last[0] > 1.0:
+            return
+        dt = t_s - last[0]
+        turn = abs((yaw_rad - last[1] + math.pi) % (2 * math.pi) - math.pi) / dt
+        if thrust and turn > STRAIGHT_RAD_S:
+            self._standing_since = None
+            return
+        if not thrust:
+            # Stopping takes seconds: only a vehicle that has stood a while drifts freely.
+            if self._standing_since is None:
+                self._standing_since = t_s
+            if t_s - self._standing_since < STAND_S:
+                return
+        else:
+            self._standing_since = None
+        if thrust:
+            if math.hypot(*ground_ne_mps) < 0.3 * self.cruise_mps:
+                return  # starting or stopping: not at cruise
+            sample = (
+                ground_ne_mps[0] - self.cruise_mps * math.cos(yaw_rad),
+                ground_ne_mps[1] - self.cruise_mps * math.sin(yaw_rad),
+            )
+        else:
+            sample = ground_ne_mps
+        self.trust_s += dt
+        w = dt / min(CURRENT_TIME_S, self.trust_s)
+        self.ne_mps = (
+            self.ne_mps[0] + w * (sample[0] - self.ne_mps[0]),
+            self.ne_mps[1] + w * (sample[1] - self.ne_mps[1]),
+        )
