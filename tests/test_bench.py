@@ -10,7 +10,7 @@ from shapely.geometry import Polygon
 
 from conftest import run_cli
 from zenomission.bench.families import FAMILIES, WATER_FAMILIES, write_suite
-from zenomission.bench.runner import run_mission
+from zenomission.bench.runner import run_mission, told
 from zenomission.params import load_params
 from zenomission.planning.robust import RobustTracker
 from zenomission.sim.run import simulate
@@ -84,7 +84,13 @@ def test_the_real_water_families_are_what_they_say_and_fly(tmp_path: Path, famil
         assert shape.is_valid and shape.area < 0.9 * shape.convex_hull.area  # bays
     lake = load_params(params).params
     assert lake is not None
-    # The first 10 minutes, scored on the true path (the summary's own figures).
-    doc = summary(simulate(lake, scen, RobustTracker(), max_time_s=600))
-    assert doc["duration_s"] <= 600.0 and doc["finished"] is not None
-    assert doc["score"]["max_outside_m"] is not None and "max_intrusion_m" in doc["score"]
+    # 10 minutes (the time budget brings the vehicle home in them), told as the bench
+    # tells the planner, scored on the true path.
+    doc = summary(simulate(told(lake, scen, 600), scen, RobustTracker(), max_time_s=600))
+    assert doc["finished"] and doc["duration_s"] <= 600.0
+    assert doc["score"]["final_distance_to_recovery_m"] <= 3.0
+    assert doc["score"]["max_outside_m"] <= 0.5
+    if doc["circumnavigation"]["completed"]:
+        # A navigation bias is invisible to the planner: the vehicle is that much deeper.
+        assert doc["score"]["max_intrusion_m"] <= 1.0 + math.hypot(*scen.nav.bias_ne_m)
+        assert doc["patches"] and doc["score"]["patches"][0]["iou"] >= 0.5

@@ -8,10 +8,10 @@ from pathlib import Path
 from typing import Any
 
 from zenomission.errors import InputError
-from zenomission.params import load_params
+from zenomission.params import Params, load_params
 from zenomission.planning.trackers import TRACKERS
 from zenomission.sim.run import simulate
-from zenomission.sim.scenario import nav_error_claim_m, require_scenario
+from zenomission.sim.scenario import Scenario, nav_error_claim_m, require_scenario
 from zenomission.sim.score import summary
 
 #: A mission has this much simulated time per square metre of area, plus a base (s).
@@ -24,6 +24,18 @@ def family_of(scenario_path: Path) -> str:
     return scenario_path.stem.rsplit("_", 1)[0]
 
 
+def told(params: Params, scen: Scenario, max_time_s: float) -> Params:
+    """The parameters of an operator who heeds ``validate --scenario``: the planner is told
+    the sensor's lag and how wrong the navigation may be over ``max_time_s`` (s)."""
+    return dataclasses.replace(
+        params,
+        sensor_lag_s=scen.lag_s,
+        nav_uncertainty_m=max(
+            params.nav_uncertainty_m, math.ceil(10 * nav_error_claim_m(scen, max_time_s)) / 10
+        ),
+    )
+
+
 def run_mission(params_path: str, scenario_path: str, tracker: str) -> dict[str, Any]:
     """Run one mission and return its metrics (one CSV row)."""
     params = load_params(params_path).params
@@ -31,15 +43,7 @@ def run_mission(params_path: str, scenario_path: str, tracker: str) -> dict[str,
         raise InputError(f"{params_path}: not a usable parameter file")
     scen, _ = require_scenario(scenario_path)
     max_time = BASE_TIME_S + TIME_PER_M2_S * params.area.area_m2
-    # The operator heeds validate --scenario: the planner is told the sensor's lag and
-    # how wrong the navigation may be.
-    params = dataclasses.replace(
-        params,
-        sensor_lag_s=scen.lag_s,
-        nav_uncertainty_m=max(
-            params.nav_uncertainty_m, math.ceil(10 * nav_error_claim_m(scen, max_time)) / 10
-        ),
-    )
+    params = told(params, scen, max_time)
     result = simulate(params, scen, TRACKERS[tracker](), max_time_s=max_time)
     doc = summary(result)
     sc = doc["score"]

@@ -224,10 +224,9 @@ def drift_applies(
     return moved >= DRIFT_MIN_M and fixed_rms_m >= DRIFT_GAIN * max(rms_m, 1e-6)
 
 
-#: A contour whose ends are this close (m), and whose polygon holds at least
-#: LOOP_AREA_FRACTION of the tracker's region, is a closed loop; otherwise an arc that ends
-#: at the work area's border (gone out and back: its polygon holds next to nothing).
-CLOSED_M = 8.0
+#: A contour whose polygon holds at least LOOP_AREA_FRACTION of the tracker's region is a
+#: loop; otherwise an arc that ends at the work area's border (gone out and back: its
+#: polygon holds next to nothing).
 LOOP_AREA_FRACTION = 0.3
 #: An arc is closed by the border when both its ends are this near it (m).
 BORDER_M = 2 * MAX_SHIFT_M
@@ -323,7 +322,7 @@ def estimate_patch(
             v = fit[0]
             drift = (float(v[0]), float(v[1]))
             pts = pts - np.outer(t - 0.5 * (t[0] + t[-1]), v)
-    loop = contour_region(pts) if math.dist(pts[0], pts[-1]) <= CLOSED_M else Polygon()
+    loop = contour_region(pts)
     if completed and loop.area >= LOOP_AREA_FRACTION * hint.area:
         region = loop
     elif max(area_polygon.exterior.distance(Point(q)) for q in (pts[0], pts[-1])) > BORDER_M:
