@@ -17,8 +17,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 #: The white acceleration (m/s2, standard deviation) the vehicle's motion is allowed.
 ACCEL_STD_MPS2 = 0.3
 #: The innovations' mean square is an exponential mean over about 1 / this many fixes.
@@ -28,46 +26,50 @@ RESTART_S = 2.0
 
 
 class PositionFilter:
-    """Filters reported (north, east) positions (m) taken at increasing times (s)."""
+    """Filters reported (north, east) positions (m) taken at increasing times (s).
+
+    Both axes see the same times and noises, so they share one covariance; plain floats,
+    as it runs on every fix."""
 
     def __init__(self) -> None:
         self.t_s: float | None = None
-        self.x = np.zeros((2, 2))  # per axis: position m, velocity m/s
-        self.p = np.zeros((2, 2, 2))
+        self.n, self.e, self.vn, self.ve = 0.0, 0.0, 0.0, 0.0
+        self.p00, self.p01, self.p11 = 0.0, 0.0, 0.0  # m2, m2/s, m2/s2
         #: The fixes' noise variance (m2), as estimated.
         self.noise_var_m2 = 0.0
         self._innov_ms = 0.0
 
     def update(self, t_s: float, n_m: float, e_m: float) -> tuple[float, float]:
         """Take a fix and return the filtered (north, east) position (m)."""
-        z = np.array([n_m, e_m])
-        if self.t_s is None or t_s - self.t_s > RESTART_S or t_s <= self.t_s:
-            fresh = self.t_s is None or t_s - self.t_s > RESTART_S
-            self.t_s = t_s
-            if fresh:
-                self.x = np.column_stack([z, np.zeros(2)])
-                self.p = np.tile(np.diag([max(self.noise_var_m2, 1e-6), 1.0]), (2, 1, 1))
-            return float(self.x[0, 0]), float(self.x[1, 0])
-        dt = t_s - self.t_s
+        last = self.t_s
+        if last is None or t_s - last > RESTART_S or t_s <= last:
+            if last is None or t_s - last > RESTART_S:
+                self.n, self.e, self.vn, self.ve = n_m, e_m, 0.0, 0.0
+                self.p00, self.p01, self.p11 = max(self.noise_var_m2, 1e-6), 0.0, 1.0
+                self.t_s = t_s
+            return self.n, self.e
+        dt = t_s - last
         self.t_s = t_s
-        f = np.array([[1.0, dt], [0.0, 1.0]])
-        q = ACCEL_STD_MPS2**2 * np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]])
-        x = self.x @ f.T
-        p = f @ self.p @ f.T + q
-        innov = z - x[:, 0]
-        expected = float(np.mean(p[:, 0, 0]))
-        self._innov_ms += NOISE_RATE * (float(np.mean(innov**2)) - self._innov_ms)
-        self.noise_var_m2 = max(0.0, self._innov_ms - expected)
-        r = max(self.noise_var_m2, 1e-8)
-        gain = p[:, :, 0] / (p[:, 0, 0] + r)[:, None]  # (axis, state)
-        self.x = x + gain * innov[:, None]
-        self.p = p - gain[:, :, None] * p[:, None, 0, :]
-        return float(self.x[0, 0]), float(self.x[1, 0])
+        q = ACCEL_STD_MPS2 * ACCEL_STD_MPS2
+        # Predict: x = F x, P = F P F' + Q, F = [[1, dt], [0, 1]].
+        n, e = self.n + dt * self.vn, self.e + dt * self.ve
+        p00 = self.p00 + 2 * dt * self.p01 + dt * dt * self.p11 + q * dt**3 / 3
+        p01 = self.p01 + dt * self.p11 + q * dt * dt / 2
+        p11 = self.p11 + q * dt
+        dn, de = n_m - n, e_m - e
+        self._innov_ms += NOISE_RATE * (0.5 * (dn * dn + de * de) - self._innov_ms)
+        self.noise_var_m2 = max(0.0, self._innov_ms - p00)
+        s = p00 + max(self.noise_var_m2, 1e-8)
+        k0, k1 = p00 / s, p01 / s
+        self.n, self.e = n + k0 * dn, e + k0 * de
+        self.vn, self.ve = self.vn + k1 * dn, self.ve + k1 * de
+        self.p00, self.p01, self.p11 = (1 - k0) * p00, (1 - k0) * p01, p11 - k1 * p01
+        return self.n, self.e
 
     @property
     def velocity_ne_mps(self) -> tuple[float, float]:
         """The filtered velocity over ground (north, east m/s)."""
-        return float(self.x[0, 1]), float(self.x[1, 1])
+        return self.vn, self.ve
 
     @property
     def noise_std_m(self) -> float:
