@@ -100,3 +100,18 @@ def test_an_arc_from_border_to_border_is_closed_by_the_border() -> None:
 def test_too_few_readings_give_no_estimate() -> None:
     r = track_round(8.0, 8.0, 51.0, 0.4, (0.0, 0.0))[:5]
     assert estimate_patch(r, LEVEL, Polygon(), AREA, completed=True) is None
+
+
+def test_a_lagging_sensor_is_undone_before_the_contour_is_taken() -> None:
+    """A first-order sensor of 1.5 s: the weave's swing shrinks and the level seems
+    further in; undoing the lag gives the level back."""
+    r = track_round(8.0, 8.0, 51.0, 0.4, (0.0, 0.0))
+    lagged = r.copy()
+    for k in range(1, len(r)):  # y' = (x - y) / tau, at 10 Hz
+        lagged[k, 3] = lagged[k - 1, 3] + (r[k, 3] - lagged[k - 1, 3]) * (0.1 / 1.5)
+    hint = Polygon(r[:, 1:3])
+    raw = estimate_patch(lagged, LEVEL, hint, AREA, completed=True)
+    fixed = estimate_patch(lagged, LEVEL, hint, AREA, completed=True, lag_s=1.5)
+    assert raw is not None and fixed is not None
+    true = truth(8.0, 8.0)
+    assert iou(fixed.region_m, true) >= 0.9 > iou(raw.region_m, true) + 0.03

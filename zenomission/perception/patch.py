@@ -32,7 +32,7 @@ from shapely.geometry.base import BaseGeometry
 from zenomission.geo import FloatArray
 
 #: Half-width (m of path) of the moving mean that smooths the track and the readings.
-SMOOTH_M = 2.0
+SMOOTH_M = 1.0
 #: Half-width (m of path) of the moving mean that gives the track's mean line.
 WINDOW_M = 5.0
 #: The gradient is fitted in windows this long (m of path) each side, every FIT_EVERY_M.
@@ -45,6 +45,8 @@ MIN_WEAVE_M = 0.02
 MIN_GRADIENT_PCT_M = 2.0
 #: No point moves further than this (m).
 MAX_SHIFT_M = 4.0
+#: The readings' rate (for a lagging sensor) is fitted over this long (s) each side.
+RATE_HALF_S = 0.5
 #: A drift is applied when it moves the patch at least this far (m) during the loop and
 #: the moving circle fits at least DRIFT_GAIN times better than a fixed one.
 DRIFT_MIN_M = 1.5
@@ -112,8 +114,8 @@ def _cross_gradient(
     the ``t^2`` term takes up the bend of the track (along a bent level the positions
     spread across it while c does not change), so that ``g_n`` comes from the weave alone.
     A window whose weave is too small to tell (MIN_WEAVE_M), or whose slope is under
-    MIN_GRADIENT_PCT_M, takes the median of the others; each is kept within a factor 2 of
-    it. A reading takes its nearest window's."""
+    MIN_GRADIENT_PCT_M, takes its neighbours' (interpolated along the path); each is kept
+    within a factor 2 of their median. A reading takes its nearest window's."""
     centres = np.arange(s_m[0] + FIT_HALF_M, s_m[-1] - FIT_HALF_M + 1e-9, FIT_EVERY_M)
     if len(centres) == 0:
         centres = np.array([0.5 * (s_m[0] + s_m[-1])])
@@ -137,7 +139,9 @@ def _cross_gradient(
             g[w] = coef[2]
     ok = np.isfinite(g)
     median = float(np.median(g[ok])) if ok.any() else MIN_GRADIENT_PCT_M
-    g = np.clip(np.where(ok, g, median), median / 2, median * 2)
+    if ok.sum() >= 2:  # a window that cannot tell takes its neighbours' along the path
+        g = np.interp(centres, centres[ok], g[ok])
+    g = np.clip(np.where(np.isfinite(g), g, median), median / 2, median * 2)
     nearest = np.clip(np.round((s_m - centres[0]) / FIT_EVERY_M).astype(int), 0, len(g) - 1)
     out: FloatArray = g[nearest]
     return out, median
@@ -298,19 +302,39 @@ def region_from_contour(
     return filled_region(xs, ys, side.reshape(gx.shape), 0.0)
 
 
+def unlagged(readings: FloatArray, lag_s: float) -> FloatArray:
+    """Readings (N, 4: t s, a, b m, c percent) of a first-order sensor of time constant
+    ``lag_s`` (s), as the water was at each position: ``c + lag_s dc/dt``, the rate from a
+    line fitted over RATE_HALF_S each side (a lag attenuates the weave's swing, and the
+    gradient with it, besides delaying it)."""
+    r = np.array(readings, dtype=float)
+    if lag_s <= 0 or len(r) < 3:
+        return r
+    t, c = r[:, 0], r[:, 3]
+    m = _moving_mean(t, np.column_stack([t, c, t * t, t * c]), RATE_HALF_S)
+    var = m[:, 2] - m[:, 0] ** 2
+    rate = np.where(var > 1e-9, (m[:, 3] - m[:, 0] * m[:, 1]) / np.maximum(var, 1e-9), 0.0)
+    r[:, 3] = c + lag_s * rate
+    return r
+
+
 def estimate_patch(
     readings: FloatArray,
     level_pct: float,
     hint: BaseGeometry,
     area_polygon: BaseGeometry,
     completed: bool,
+    lag_s: float = 0.0,
 ) -> PatchEstimate | None:
     """The patch a track went round (see the module docstring): ``readings`` (N, 4) t s,
-    a, b Local m, c percent, in time order; ``hint`` the tracker's own estimate (the
-    region its track encloses); None when the readings are too few to say."""
+    a, b Local m (where the vehicle was), c percent, in time order, from a sensor that lags
+    ``lag_s`` (s); ``hint`` the tracker's own estimate (the region its track encloses);
+    None when the readings are too few to say."""
     r = np.asarray(readings, dtype=float)
     if len(r) == 0:
         return None
+    peak = float(r[:, 3].max())
+    r = unlagged(r, lag_s)
     contour = level_contour(r, level_pct, hint)
     if contour is None:
         return None
@@ -338,7 +362,7 @@ def estimate_patch(
         t_start_s=float(r[0, 0]),
         t_end_s=float(r[-1, 0]),
         completed=completed,
-        max_reading_pct=float(r[:, 3].max()),
+        max_reading_pct=peak,
         drift_local_mps=drift,
         gradient_pct_m=contour.gradient_pct_m,
     )

@@ -390,7 +390,8 @@ class Planner:
             self.noise_var = 0.995 * self.noise_var + 0.005 * min(0.5 * d * d, 400.0)
         self.recent.append((t_s, c_pct, a, b))
         if self.phase in ("circumnavigate", "reverse"):
-            self.patch_readings.append((t_s, a, b, c_pct))
+            # Where the vehicle is: the estimate undoes the sensor's lag itself.
+            self.patch_readings.append((t_s, *self.pos_local, c_pct))
         if not self.deciding:
             return
         if (
@@ -771,6 +772,7 @@ class Planner:
             self.tracker.patch_estimate(self),
             self.area.polygon,
             completed,
+            self.params.sensor_lag_s,
         )
         self.patch_readings.clear()
         if found is not None and not found.region_m.is_empty:
