@@ -4,8 +4,8 @@ A reported position is wrong by a bias (which nothing here can see), a random wa
 same), and white noise on each fix, which a filter can take out: a constant-velocity
 Kalman filter per axis (north, east), its process noise a white acceleration of
 ``ACCEL_STD_MPS2``, its measurement noise estimated from the fixes themselves (the mean
-square of the innovations less what the filter expects of them). With clean fixes the
-estimated noise is nil and the filter returns the fixes as they are; with 0.5 m of
+square of the innovations less what the filter expects of them). Fixes whose estimated noise
+is under ``MIN_NOISE_M`` are returned as they are; with 0.5 m of
 noise on each fix at 10 Hz it keeps about a third of it.
 
 :class:`CurrentEstimate` tells the water's velocity from the same track: over ground
@@ -21,6 +21,9 @@ import math
 ACCEL_STD_MPS2 = 0.3
 #: The innovations' mean square is an exponential mean over about 1 / this many fixes.
 NOISE_RATE = 0.02
+#: Fixes noisier than this (m) are filtered; cleaner ones (an autopilot's own estimate,
+#: GPS steps at a lower rate than the messages) are passed on as they are.
+MIN_NOISE_M = 0.15
 #: A fix this long (s) after the last starts the filter afresh.
 RESTART_S = 2.0
 
@@ -64,6 +67,8 @@ class PositionFilter:
         self.n, self.e = n + k0 * dn, e + k0 * de
         self.vn, self.ve = self.vn + k1 * dn, self.ve + k1 * de
         self.p00, self.p01, self.p11 = (1 - k0) * p00, (1 - k0) * p01, p11 - k1 * p01
+        if self.noise_var_m2 < MIN_NOISE_M**2:
+            return n_m, e_m  # fixes as good as an autopilot's filtered ones: as they are
         return self.n, self.e
 
     @property
