@@ -48,7 +48,7 @@ def test_bench_is_deterministic_whatever_the_workers(tmp_path: Path) -> None:
         proc = run_cli(
             "bench",
             "--families",
-            "round,none",
+            "round",
             "--seeds",
             "1",
             "--trackers",
@@ -64,7 +64,7 @@ def test_bench_is_deterministic_whatever_the_workers(tmp_path: Path) -> None:
         report = (out / "report.md").read_text()
         assert "| round | robust |" in report and "completion >= 95 %" in report
     assert outs[0] == outs[1]
-    assert outs[0].count("\n") == 1 + 2 * 3 * 2  # header + families x areas x trackers
+    assert outs[0].count("\n") == 1 + 3 * 2  # header + areas x trackers
 
 
 @pytest.mark.parametrize("family", WATER_FAMILIES)

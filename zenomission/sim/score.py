@@ -187,7 +187,8 @@ def score(result: RunResult) -> dict[str, Any]:
 
 def max_intrusion(result: RunResult, level_pct: float, bin_s: float = 30.0) -> float:
     """Deepest the vehicle went inside the true level (m): for each record inside it, the
-    distance to the level's contour at that time (contours every ``bin_s`` seconds)."""
+    distance to the level's contour at that time (contours every ``bin_s`` seconds; a
+    field that does not drift has one contour for the whole run)."""
     assert result.field_ is not None
     t = np.asarray(result.t)
     c_true = result.field_.value_track(result.n, result.e, t)
@@ -195,15 +196,17 @@ def max_intrusion(result: RunResult, level_pct: float, bin_s: float = 30.0) -> f
     if len(deep) == 0:
         return 0.0
     path = path_en(result)
-    bins = np.floor(t[deep] / bin_s).astype(int)
+    if tuple(result.field_.drift_ne_mps) == (0.0, 0.0):
+        groups = [(0.0, deep)]
+    else:
+        bins = np.floor(t[deep] / bin_s).astype(int)
+        groups = [((b + 0.5) * bin_s, deep[bins == b]) for b in np.unique(bins)]
     worst = 0.0
-    for b in np.unique(bins):
-        idx = deep[bins == b]
-        lines = true_contours(result, level_pct, (b + 0.5) * bin_s)
+    for t_s, idx in groups:
+        lines = true_contours(result, level_pct, t_s)
         if not lines:
             continue
-        pts = np.concatenate(lines)
-        tree = shapely.STRtree(shapely.points(pts))
+        tree = shapely.STRtree(shapely.points(np.concatenate(lines)))
         _, d = tree.query_nearest(
             shapely.points(path[idx]), return_distance=True, all_matches=False
         )
