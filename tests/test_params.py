@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -9,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from conftest import DATA, ROOT, TEMPLATE, run_cli
-from zenomission.params import ORDER_CODE, load_params
+from zenomission.params import ORDER_CODE, Params, load_params
 
 #: bad file -> the key its message must name
 BAD_FILES = {
@@ -46,6 +47,7 @@ BAD_FILES = {
     "nav_uncertainty_negative.yaml": "nav_uncertainty_m",
     "max_mission_short.yaml": "max_mission_s",
     "accel_text.yaml": "accel_mps2",
+    "tracking_faster.yaml": "tracking_speed",
 }
 
 
@@ -196,3 +198,16 @@ def test_the_envelope_and_the_navigation_uncertainty_are_typed_params() -> None:
     )
     assert params.max_mission_s is None and params.clearance_m == params.border_clearance_m
     assert abs(params.turn_radius_m - 0.5 / math.radians(20.0)) < 1e-12
+
+
+def test_a_fast_vehicle_goes_round_patches_at_the_speed_it_turns_within_zenos_radius(
+    lake: Params,
+) -> None:
+    # Zeno: 0.5 m/s at 20 deg/s, round patches at its cruise speed.
+    assert lake.contour_speed_mps == lake.speed_mps == 0.5
+    boat = dataclasses.replace(lake, speed_mps=1.5)
+    assert boat.contour_speed_mps == pytest.approx(0.5)
+    agile = dataclasses.replace(boat, turn_rate_deg_s=60.0)
+    assert agile.contour_speed_mps == pytest.approx(1.5)
+    told = dataclasses.replace(boat, tracking_speed_mps=0.8)
+    assert told.contour_speed_mps == 0.8

@@ -6,10 +6,11 @@ import dataclasses
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from conftest import DATA, ROOT, run_cli
-from zenomission.params import Params
+from zenomission.params import Params, load_params
 from zenomission.planning.robust import RobustTracker
 from zenomission.planning.seed import SeedTracker
 from zenomission.sim.run import simulate
@@ -62,6 +63,32 @@ def test_robust_mission_goes_round_and_comes_home(lake: Params) -> None:
     assert sc["contour_coverage"] >= 0.95 and sc["mean_distance_m"] <= 1.5
     assert sc["max_intrusion_m"] <= 1.0 and sc["time_outside_area_s"] == 0.0
     assert sc["final_distance_to_recovery_m"] <= 1.5
+
+
+def test_a_fast_boat_slows_down_for_the_patch_and_goes_round_it_at_the_contour_speed() -> None:
+    """1.5 m/s at Zeno's 20 deg/s turns 4.3 m wide: it explores at 1.5 m/s, slows to
+    0.5 m/s where the readings rise, goes round at 0.5 m/s and explores on at 1.5 m/s."""
+    small = load_params(DATA / "small" / "small.yaml").params
+    assert small is not None
+    scen, _ = require_scenario(DATA / "small" / "round.yaml")
+    slow = summary(simulate(small, scen, RobustTracker()))
+    fast = dataclasses.replace(small, speed_mps=1.5)
+    result = simulate(fast, scen, RobustTracker())
+    doc = summary(result)
+    assert doc["finished"] and doc["circumnavigation"]["completed"]
+    sc = doc["score"]
+    assert sc["contour_coverage"] >= 0.95 and sc["max_intrusion_m"] <= 1.0
+    assert sc["time_outside_area_s"] <= 0.5 and sc["final_distance_to_recovery_m"] <= 3.0
+    assert doc["duration_s"] < 0.6 * slow["duration_s"]
+    events = [text for _, text in result.event_list]
+    assert any(text.startswith("readings rising") for text in events)
+    assert any(text.startswith("readings low again: exploring at 1.5 m/s") for text in events)
+    # Speed over ground (m/s) from the records, going round and exploring.
+    t, n, e = np.asarray(result.t), np.asarray(result.n), np.asarray(result.e)
+    v = np.hypot(np.diff(n), np.diff(e)) / np.diff(t)
+    phase = np.asarray(result.phase[1:])
+    assert v[phase == "circumnavigate"].max() <= 0.55
+    assert v[phase == "explore"].max() >= 1.45
 
 
 def test_no_patch_explores_and_comes_home(lake: Params) -> None:

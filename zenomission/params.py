@@ -62,8 +62,12 @@ OPTIONAL_DEFAULTS: dict[str, Any] = {
     "accel_mps2": 0.25,
     "max_mission_s": None,  # default: no budget but the run's --max-time
     "sensor_lag_s": 0.0,
+    "tracking_speed": None,  # default: the cruise speed, capped to turn within 1.4 m
 }
 CONTROL_MODES = ("depth", "altitude")
+#: Going round a patch, the vehicle turns within this radius (m) unless told otherwise:
+#: Zeno's, 0.5 m/s at 20 deg/s.
+TRACKING_TURN_RADIUS_M = 0.5 / math.radians(20.0)
 KNOWN_KEYS = (*REQUIRED_KEYS, *OPTIONAL_DEFAULTS)
 
 
@@ -102,6 +106,8 @@ class Params:
     #: The sensor's response time constant (s): a reading describes where the vehicle was
     #: about this long ago (the instrument's datasheet, or a step test on the bench).
     sensor_lag_s: float = 0.0
+    #: The speed (m/s) set for going round a patch; None: see :attr:`contour_speed_mps`.
+    tracking_speed_mps: float | None = None
     area: WorkArea = field(init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -117,6 +123,18 @@ class Params:
     def turn_radius_m(self) -> float:
         """The vehicle's turning radius at cruise speed (m): speed / turn rate."""
         return self.speed_mps / math.radians(self.turn_rate_deg_s)
+
+    @property
+    def contour_speed_mps(self) -> float:
+        """The speed the vehicle goes round a patch at (m/s): ``tracking_speed`` when set,
+        else the cruise speed capped at the speed that turns within
+        :data:`TRACKING_TURN_RADIUS_M` (the contour tracker's gains and standoff were tuned
+        on Zeno, 0.5 m/s at 20 deg/s; a vehicle turning wider goes into the patch)."""
+        if self.tracking_speed_mps is not None:
+            return self.tracking_speed_mps
+        cap = TRACKING_TURN_RADIUS_M * math.radians(self.turn_rate_deg_s)
+        # Zeno's own envelope gives Zeno's speed back, whatever the rounding.
+        return self.speed_mps if cap >= self.speed_mps - 1e-9 else cap
 
 
 @dataclass(frozen=True)
@@ -317,6 +335,22 @@ def _validate(
     lag = _optional(
         rd, "sensor_lag_s", "the sensor's response time constant in seconds, >= 0", lo=0.0, hi=10.0
     )
+    tracking = _optional(
+        rd,
+        "tracking_speed",
+        "the speed going round a patch in m/s, > 0",
+        lo=0.0,
+        hi=10.0,
+        open_lo=True,
+    )
+    if tracking is not None and speed is not None and tracking > speed:
+        out.error(
+            rd.line("tracking_speed"),
+            "tracking_speed",
+            f"is {tracking:g} m/s, faster than speed {speed:g} m/s",
+            "0 < tracking_speed <= speed",
+        )
+        tracking = None
     budget = _optional(
         rd, "max_mission_s", "the mission's time budget in seconds, > 60", lo=60.0, hi=1e6
     )
@@ -369,6 +403,8 @@ def _validate(
     )
     if "max_mission_s" in raw and budget is None:
         return None
+    if "tracking_speed" in raw and tracking is None:
+        return None
     if any(v is None for v in values) or any(
         p.severity == "error" and p.code != ORDER_CODE for p in out.problems
     ):
@@ -400,6 +436,7 @@ def _validate(
         accel_mps2=float(accel),  # type: ignore[arg-type]
         max_mission_s=budget,
         sensor_lag_s=float(lag),  # type: ignore[arg-type]
+        tracking_speed_mps=tracking,
     )
 
 

@@ -40,7 +40,20 @@ def exploration_figures(params: Params) -> dict[str, Any]:
             max(r["duration_s"] for r in runs),
         ],
         "speed_mps": params.speed_mps,
+        "contour_speed_mps": round(params.contour_speed_mps, 3),
     }
+
+
+def _contour_why(params: Params | None) -> str:
+    """Why the vehicle goes round a patch slower than it cruises (empty if it does not)."""
+    if params is None or params.contour_speed_mps >= params.speed_mps:
+        return ""
+    if params.tracking_speed_mps is not None:
+        return " (tracking_speed)"
+    return (
+        f" (at {params.speed_mps:g} m/s and {params.turn_rate_deg_s:g} deg/s it turns "
+        f"{params.turn_radius_m:.1f} m wide; it slows down where the readings rise)"
+    )
 
 
 @click.command("validate")
@@ -134,6 +147,7 @@ def command(
         ),
         ("exploration (clessidra-rombo)", f"{lo:.0f}-{hi:.0f} m depending on the start vertex"),
         ("duration", f"{duration_text(tlo)} - {duration_text(thi)} at {f['speed_mps']:g} m/s"),
+        ("round a patch", f"at {f['contour_speed_mps']:g} m/s" + _contour_why(result.params)),
     ]
     figures_table(f"{params_file}: OK", rows)
     console.print(f"{params_file}: usable" + (f" ({len(warnings)} warning(s))" if warnings else ""))

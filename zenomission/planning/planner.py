@@ -15,6 +15,7 @@ list by itself is re-planned from where it is. The lists reach the vehicle throu
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections import deque
@@ -79,6 +80,15 @@ CURVE_DEVIATION_M = 0.3
 MIN_LEG_M = 3.0
 CURRENT_RATIO = 0.05
 CURRENT_TRUST_S = 60.0
+#: A vehicle that goes round patches slower than it cruises slows down to that speed when
+#: the readings' trend (over WARY_FIT_S) would reach sogliaAvvicinamento within its braking
+#: time plus WARY_LEAD_S, so that it meets a patch slow enough to turn along it; it speeds
+#: up again when the readings of the last WARY_CLEAR_S average under WARY_CLEAR_FRACTION
+#: of sogliaAvvicinamento.
+WARY_FIT_S = 1.0
+WARY_LEAD_S = 2.0
+WARY_CLEAR_S = 5.0
+WARY_CLEAR_FRACTION = 0.25
 
 
 @dataclass(frozen=True)
@@ -88,6 +98,8 @@ class Fly:
     points_local_m: tuple[tuple[float, float], ...]
     phase: str
     note: str = ""
+    #: The speed to fly them at (m/s); None: the cruise speed.
+    speed_mps: float | None = None
 
 
 @dataclass(frozen=True)
@@ -193,6 +205,14 @@ class Planner:
         #: The water's velocity, estimated from the track (Zeno's mission manager only: an
         #: autopilot holds its line against the current itself).
         self.current = CurrentEstimate(params.speed_mps)
+        #: Exploring at the contour speed (readings rising, see WARY_FRACTION).
+        self.wary = False
+        self._wary_t = 0.0
+        #: The exploration list last uploaded, and how far along it the vehicle has got.
+        self._sent: tuple[Waypoint, ...] = ()
+        self._sent_k = 0
+        #: No current samples before this time (s): the vehicle is changing speed.
+        self._settled_t = 0.0
         #: The current (m/s) the exploration's legs were last cut for (see densify).
         self._legs_cut_for_mps = 0.0
         self._course_rad: float | None = None
@@ -251,16 +271,18 @@ class Planner:
         return yaw - self.area.frame.alpha_rad
 
     def waypoints(
-        self, points_local_m: Sequence[tuple[float, float]] | FloatArray
+        self,
+        points_local_m: Sequence[tuple[float, float]] | FloatArray,
+        speed_mps: float | None = None,
     ) -> tuple[Waypoint, ...]:
-        """Local points (m) -> waypoints with the parameter file's speed, depth and mode."""
+        """Local points (m) -> waypoints at ``speed_mps`` (m/s; default the parameter
+        file's speed), with its depth and mode."""
         p = self.params
+        speed = p.speed_mps if speed_mps is None else speed_mps
         pts = np.asarray(points_local_m, dtype=float).reshape(-1, 2)
         lat, lon = self.area.frame.local2geodetic(pts[:, 0], pts[:, 1])
         return tuple(
-            Waypoint(
-                float(la), float(lo), p.depth_m, p.speed_mps, p.control_mode, p.altitude_m, f"P{i}"
-            )
+            Waypoint(float(la), float(lo), p.depth_m, speed, p.control_mode, p.altitude_m, f"P{i}")
             for i, (la, lo) in enumerate(zip(np.atleast_1d(lat), np.atleast_1d(lon), strict=True))
         )
 
@@ -314,6 +336,78 @@ class Planner:
         )
         self.resume_exploration()
 
+    def _mean_reading(self, window_s: float) -> float | None:
+        """Mean of the readings (percent) of the last ``window_s`` seconds, None if none."""
+        recent = [r[1] for r in self.recent if r[0] >= self.t_s - window_s]
+        return sum(recent) / len(recent) if recent else None
+
+    def _rising_to(self) -> float | None:
+        """The reading (percent) the vehicle would meet if it went on braking to the
+        contour speed: the last WARY_FIT_S seconds' linear trend carried over the braking
+        time plus WARY_LEAD_S, less two standard deviations of that prediction (the
+        readings' noise); None with too few readings."""
+        recent = [(r[0], r[1]) for r in self.recent if r[0] >= self.t_s - WARY_FIT_S]
+        if len(recent) < 5:
+            return None
+        t, c = np.asarray(recent).T
+        t = t - t[-1]
+        slope, now = np.polyfit(t, c, 1)
+        ahead = (
+            self.params.speed_mps - self.params.contour_speed_mps
+        ) / self.params.accel_mps2 + WARY_LEAD_S
+        sd = math.sqrt(self.noise_var / len(t) * (1.0 + ahead * ahead / max(t.var(), 1e-6)))
+        return float(now + max(0.0, slope) * ahead - 2.0 * sd)
+
+    def _check_wary(self) -> None:
+        """Exploring, slow down to the contour speed where the readings are rising towards
+        sogliaAvvicinamento, and speed up again where they have fallen (see WARY_LEAD_S);
+        no-op for a vehicle that goes round patches at its cruise speed."""
+        slow = self.params.contour_speed_mps
+        if slow >= self.params.speed_mps or self.replay:
+            return
+        level = 100.0 * self.params.soglia_avvicinamento
+        if not self.wary:
+            ahead = self._rising_to()
+            if ahead is None or ahead < level:
+                return
+            self.wary, self._wary_t = True, self.t_s
+            self.event(f"readings rising ({self.recent[-1][1]:.0f} %): exploring at {slow:g} m/s")
+        else:
+            lately = self._mean_reading(WARY_CLEAR_S)
+            if (
+                self.t_s - self._wary_t < WARY_CLEAR_S
+                or lately is None
+                or lately >= WARY_CLEAR_FRACTION * level
+            ):
+                return
+            self.wary = False
+            self.event(f"readings low again: exploring at {self.params.speed_mps:g} m/s")
+        self._settled_t = self.t_s + (
+            (self.params.speed_mps - slow) / self.params.accel_mps2 + WARY_LEAD_S
+        )
+        self._respeed()
+
+    def _send_exploration(self, waypoints: tuple[Waypoint, ...]) -> None:
+        """Upload an exploration list (and remember it, see :meth:`_respeed`)."""
+        self._sent, self._sent_k = waypoints, 0
+        self.commander.replace(waypoints)
+
+    def _respeed(self) -> None:
+        """Re-send the exploration list being flown, from the waypoint the vehicle is flying
+        to, at :meth:`exploring_speed_mps`."""
+        if not self._sent:
+            return
+        pts = np.array([self.area.to_local(w.ll) for w in self._sent])
+        k = self._leg_ahead(pts, self._sent_k)
+        speed = self.exploring_speed_mps() or self.params.speed_mps
+        self._send_exploration(
+            tuple(dataclasses.replace(w, speed_mps=speed) for w in self._sent[k:])
+        )
+
+    def exploring_speed_mps(self) -> float | None:
+        """The speed (m/s) exploration legs are flown at: None for the cruise speed."""
+        return self.params.contour_speed_mps if self.wary else None
+
     def set_phase(self, phase: str, note: str = "") -> None:
         """Change phase, logging it."""
         if phase != self.phase:
@@ -328,7 +422,9 @@ class Planner:
             self.outcome.circumnavigation_start_t_s = self.t_s
         self.set_phase(leg.phase, leg.note)
         self.flying = leg
-        self.commander.replace(self.waypoints(leg.points_local_m), steer=leg.phase in STEERED)
+        self.commander.replace(
+            self.waypoints(leg.points_local_m, leg.speed_mps), steer=leg.phase in STEERED
+        )
 
     # --- inputs ------------------------------------------------------------------------
     def on_nav(self, nav: NavStatus) -> None:
@@ -344,7 +440,12 @@ class Planner:
         # White noise on the fixes is filtered out (nothing here can see a bias).
         n, e = self.position_filter.update(nav.t_s, n, e)
         self.pos_local = self.fast.ned2local(n, e)
-        if nav.state in ZENO_STATES and self.phase in ("explore", "return"):
+        if (
+            nav.state in ZENO_STATES
+            and self.phase in ("explore", "return")
+            and not self.wary
+            and nav.t_s >= self._settled_t
+        ):
             # Long legs only: round a patch the vehicle stops and starts too often to say.
             self.current.update(
                 nav.t_s,
@@ -403,6 +504,7 @@ class Planner:
             and self.t_s >= self.next_inspection_t
         ):
             self.next_inspection_t = self.t_s + self.inspect_period_s
+            self._check_wary()
             moved = False
             if self.in_known_patch():
                 moved = self.known_patch_moved()
@@ -410,6 +512,7 @@ class Planner:
                     return
             leg = self.tracker.detect(self)
             if leg is not None:
+                self.wary = False
                 if moved:
                     self.revisits += 1
                     self.event("a patch gone round has moved (or was larger): going round again")
@@ -458,7 +561,7 @@ class Planner:
                 self.exploration = self.waypoints(self._kept_inside(pattern))
             else:  # the report's own pattern, on the vertices, as it is
                 self.exploration = clessidra_rombo(self.params, start, inset_m=inset).waypoints
-            self.commander.replace(self.exploration)
+            self._send_exploration(self.exploration)
             self.event(f"exploration: clessidra-rombo from {self.exploration[0].name}")
         self._check_budget()
         self._check_current()
@@ -578,12 +681,18 @@ class Planner:
             self.resume_exploration()
 
     def _exploration_ahead(self) -> int:
-        """Index of the exploration waypoint the vehicle is flying to: the end of the leg
-        nearest it, among the legs not already left behind (the start of the first if it is
-        before it). Taken when exploration is left, on the leg itself: after going round a
-        patch, the vehicle may be as near a leg already flown as the one it left."""
-        pts = np.array([self.area.to_local(w.ll) for w in self.exploration])
-        first = max(0, self.explore_k - 1)
+        """Index of the exploration waypoint the vehicle is flying to (see :meth:`_leg_ahead`).
+        Taken when exploration is left, on the leg itself: after going round a patch, the
+        vehicle may be as near a leg already flown as the one it left."""
+        return self._leg_ahead(
+            np.array([self.area.to_local(w.ll) for w in self.exploration]), self.explore_k
+        )
+
+    def _leg_ahead(self, pts: FloatArray, k: int) -> int:
+        """Index in ``pts`` (Local m) of the waypoint the vehicle is flying to, having been
+        flying to the ``k``-th: the end of the leg nearest it, among the legs not already
+        left behind (the start of the first if it is before it)."""
+        first = max(0, k - 1)
         if len(pts) - first < 2:
             return len(pts) - 1
         here = np.array(self.pos_local)
@@ -623,7 +732,9 @@ class Planner:
         (e.g. behind a patch that touches the border). Goes home if none is left."""
         if self.patches.is_empty:
             pts = [(float(p[0]), float(p[1])) for p in points_local_m]
-            self.commander.replace(self.waypoints(self.densify([self.pos_local, *pts])[1:]))
+            self._send_exploration(
+                self.waypoints(self.densify([self.pos_local, *pts])[1:], self.exploring_speed_mps())
+            )
             return
         free = self.area.inner(self.keep_m)
         router = Router(free, self.patches, RETURN_MARGIN_M)
@@ -650,7 +761,9 @@ class Planner:
         if not routed:
             self.go_home()
             return
-        self.commander.replace(self.waypoints(self.densify([self.pos_local, *routed])[1:]))
+        self._send_exploration(
+            self.waypoints(self.densify([self.pos_local, *routed])[1:], self.exploring_speed_mps())
+        )
 
     def _route_start(self, clearance_m: float) -> tuple[FloatArray, list[tuple[float, float]]]:
         """Where a route inside the area shrunk by ``clearance_m`` begins, and the points to

@@ -256,7 +256,7 @@ class RobustTracker:
         turning radius is wider than Zeno's (speed / turn rate) looks as much further ahead."""
         p = planner.params
         self.omega_max_rps = math.radians(p.turn_rate_deg_s)
-        scale = max(1.0, p.turn_radius_m / ZENO_TURN_RADIUS_M)
+        scale = max(1.0, p.contour_speed_mps / self.omega_max_rps / ZENO_TURN_RADIUS_M)
         base = type(self)()
         self.lookahead_m = tuple(d * scale for d in base.lookahead_m)
 
@@ -296,7 +296,7 @@ class RobustTracker:
 
     def _stretch_m(self, planner: Planner) -> tuple[float, ...]:
         """Distances (m) of a stretch's waypoints: long enough for the link's cost."""
-        speed = planner.params.speed_mps
+        speed = planner.params.contour_speed_mps
         length = speed * max(self.stretch_s, 2 * self._gap_s(planner))
         length = max(2 * self.spacing_m, min(self.max_stretch_m, length))
         length += planner.commander.lead_m(speed)
@@ -312,7 +312,7 @@ class RobustTracker:
     ) -> Fly | Step:
         law = law if law is not None else self._law(planner)
         c, _, omega = law
-        speed = planner.params.speed_mps
+        speed = planner.params.contour_speed_mps
         a, b = planner.pos_local
         if (
             self.squeezing_at is not None
@@ -323,11 +323,12 @@ class RobustTracker:
             self.squeezing_at = -math.inf
             return self._border(planner, [])
         # Following the contour, the vehicle may use half the border clearance: a patch
-        # near a vertex leaves a gap narrower than clearance + standoff.
+        # near a vertex leaves a gap narrower than clearance + standoff. The corners of
+        # the exploration's cruise speed need their margin only if it goes round at it.
+        p = planner.params
+        corners = planner.corner_margin_m if p.contour_speed_mps >= p.speed_mps else 0.0
         inner = planner.area.inner(
-            self.border_fraction * planner.params.border_clearance_m
-            + planner.params.nav_uncertainty_m
-            + planner.corner_margin_m
+            self.border_fraction * p.border_clearance_m + p.nav_uncertainty_m + corners
         )
         if c >= 100.0 * planner.params.soglia:
             # Inside the soglia region: straight down the gradient of the recent readings,
@@ -497,7 +498,7 @@ class RobustTracker:
         self.plan_omega = omega
         self.flying_t = None
         self.plan_escape = escape
-        return Fly(tuple(pts), phase, note)
+        return Fly(tuple(pts), phase, note, planner.params.contour_speed_mps)
 
     def _simplified(
         self, planner: Planner, pts: list[tuple[float, float]]
@@ -544,7 +545,7 @@ class RobustTracker:
             # In the patch: out at once, then let a way out (down the gradient) be flown
             # rather than replaced every second, which would only stop the vehicle there.
             return since >= (self._gap_s(planner) if self.plan_escape else 1.0)
-        speed = planner.params.speed_mps
+        speed = planner.params.contour_speed_mps
         notice = planner.commander.notice_s()
         reserve = max(1.0, speed * (notice + 1.0)) + planner.commander.lead_m(speed)
         if self._remaining_m(planner.pos_local) < reserve:
@@ -668,7 +669,8 @@ class RobustTracker:
         self.history.append(pos)
         c, _ = self._estimate(planner)
         level = self._level(planner)
-        moving = planner.nav is not None and planner.nav.speed_mps > 0.3 * planner.params.speed_mps
+        slow = 0.3 * planner.params.contour_speed_mps
+        moving = planner.nav is not None and planner.nav.speed_mps > slow
         if moving:  # a vehicle standing through a replacement adds nothing but weight
             self.samples.append((pos[0], pos[1], c, self.travelled_m))
         if len(self.samples) > 400:
