@@ -26,6 +26,7 @@ fights the pilot.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
@@ -38,6 +39,7 @@ from zenomission.geo import FastFrame
 from zenomission.link.gcs import GroundLink, LinkError
 from zenomission.link.mav import MISSION, Item, mavlink, mission_items
 from zenomission.mission import Mission, Waypoint
+from zenomission.params import Params
 from zenomission.planning.command import CommandStats
 
 #: Target type masks: position and velocity (ignore acceleration, yaw, yaw rate), and
@@ -144,6 +146,9 @@ class ArduPilot:
         self.armed = False
         self.ekf_flags = 0
         self.gps_fix = 0
+        #: The horizontal accuracy (m) the vehicle claims for its GPS (GPS_RAW_INT h_acc),
+        #: None until it says (0 in the message: unknown).
+        self.h_acc_m: float | None = None
         self.mission_current = -1
         self.reached: set[int] = set()
         #: After a new mission, MISSION_CURRENT still in flight belongs to the old one: the
@@ -166,6 +171,9 @@ class ArduPilot:
             self.ekf_flags = msg.flags
         elif kind == "GPS_RAW_INT":
             self.gps_fix = msg.fix_type
+            h_acc = getattr(msg, "h_acc", 0)
+            if h_acc:
+                self.h_acc_m = h_acc / 1000.0
         elif kind == "MISSION_CURRENT":
             # total: the items on the vehicle, without the home slot on ArduPilot (MAVLink
             # says either may be), 0 if not supported.
@@ -245,6 +253,20 @@ class ArduPilot:
             self.flavour.modes[name],
         )
         self.mode = self.flavour.modes[name]
+
+
+def accuracy_warning(params: Params, vehicle: str, h_acc_m: float | None) -> str | None:
+    """A warning when the vehicle claims its position less well (``h_acc_m``, m) than the
+    clearance the parameters keep from the border (``border_clearance`` +
+    ``nav_uncertainty_m``); None when it does not, or claims nothing."""
+    if h_acc_m is None or h_acc_m <= params.clearance_m + 1e-9:
+        return None
+    more = math.ceil(10 * (h_acc_m - params.border_clearance_m)) / 10
+    return (
+        f"{params.source}: nav_uncertainty_m: {vehicle} claims its horizontal position to "
+        f"{h_acc_m:.1f} m (GPS_RAW_INT h_acc), more than the {params.clearance_m:g} m kept "
+        f"from the border: the vehicle may leave the area (nav_uncertainty_m: {more:g} or more)"
+    )
 
 
 class ArduPilotCommander:

@@ -27,7 +27,12 @@ from dataclasses import dataclass
 from typing import Any
 
 from zenomission.errors import ZenoError, interruption
-from zenomission.link.ardupilot import ArduPilot, ArduPilotCommander, flavour_of
+from zenomission.link.ardupilot import (
+    ArduPilot,
+    ArduPilotCommander,
+    accuracy_warning,
+    flavour_of,
+)
 from zenomission.link.gcs import GroundLink, LinkError
 from zenomission.link.mav import MISSION, STATE_OF_MODE, mavlink, mission_items
 from zenomission.link.session import Session
@@ -184,6 +189,9 @@ def fly(
         except LinkError as exc:
             raise ZenoError(f"{flavour.name} refused to arm: {exc}") from None
         say(f"fly: {flavour.name} armed, in {ap.mode_name}")
+        claim = accuracy_warning(params, flavour.name, ap.h_acc_m)
+        if claim is not None:
+            say(f"fly: warning: {claim}")
         ground.on_message = queue.append
     queue.clear()  # what came before the mission is not part of it
 

@@ -52,7 +52,7 @@ from zenomission.link.mav import (
 from zenomission.mission import Waypoint
 from zenomission.params import Params
 from zenomission.sim.clock import StubClock
-from zenomission.sim.scenario import Scenario
+from zenomission.sim.scenario import Scenario, nav_error_claim_m
 from zenomission.sim.vehicle import CommandRefused, State
 
 #: The vehicle re-requests a mission item after this long (s of the vehicle's time), then
@@ -65,6 +65,8 @@ WALL_RETRY_S = 0.1
 UPLOAD_TIMEOUT_S = 8.0
 #: The ArduPilot stub's position estimate becomes usable this long after its start (s).
 EKF_READY_S = 8.0
+#: What a good GPS receiver claims in the open (m), the ArduPilot stub's h_acc at least.
+GOOD_GPS_M = 0.3
 #: A GUIDED velocity is flown as a point this far ahead (s of travel); a velocity target
 #: not renewed for GUIDED_TIMEOUT_S (s) is dropped and the vehicle stops, as ArduSub's.
 GUIDED_AHEAD_S = 3.0
@@ -609,6 +611,9 @@ class ArduPilotSitl(SitlVehicle):
         super().__init__(params, scenario, url, options, log)
         frame = self.options.frame
         self.modes = AP_MODES[frame]
+        # The accuracy the GPS claims (mm): the scenario's navigation error over an hour,
+        # at least what a good receiver claims in the open.
+        self.h_acc_mm = round(1000 * max(GOOD_GPS_M, nav_error_claim_m(scenario, 3600.0)))
         self.vehicle_type = (
             mavlink.MAV_TYPE_SUBMARINE if frame == "sub" else mavlink.MAV_TYPE_SURFACE_BOAT
         )
@@ -817,7 +822,17 @@ class ArduPilotSitl(SitlVehicle):
             ready = self.ekf_ready()
             self.conn.mav.ekf_status_report_send(0x33F if ready else 0, 0, 0, 0, 0, 0)
             self.conn.mav.gps_raw_int_send(
-                self._boot_ms() * 1000, 6 if ready else 0, 0, 0, 0, 65535, 65535, 0, 65535, 10
+                self._boot_ms() * 1000,
+                6 if ready else 0,
+                0,
+                0,
+                0,
+                65535,
+                65535,
+                0,
+                65535,
+                10,
+                h_acc=self.h_acc_mm if ready else 0,
             )
 
     def _fence_check(self) -> None:
