@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Point
@@ -18,6 +19,7 @@ from zenomission.params import load_params
 from zenomission.planning.guard import INSIDE_M, clamp_into_area
 from zenomission.planning.planner import Fly, Planner, Step
 from zenomission.planning.robust import RobustTracker
+from zenomission.planning.seed import SeedTracker
 from zenomission.sim.run import simulate
 from zenomission.sim.scenario import require_scenario
 from zenomission.sim.score import summary
@@ -110,3 +112,20 @@ def test_a_fast_vehicle_is_kept_inside_by_insetting_the_patterns_for_its_corners
     # The same mission at Zeno's 0.5 m/s needs no more than the clearance.
     slow = simulate(small, scen, RobustTracker(), max_time_s=900)
     assert not any(e.startswith("corners at") for _, e in slow.event_list)
+
+
+@pytest.mark.parametrize("scenario", ["round", "border"])
+def test_the_faithful_tracker_guarded_stays_in_the_area(scenario: str) -> None:
+    """The seed tracker explores through the vertices and reverses at the border, as the
+    report did: flown as asked, the vehicle overshoots the border by about its turning
+    radius. The guard flies each list with the vehicle model and moves such waypoints in."""
+    scen, _ = require_scenario(ROOT / f"tests/data/small/{scenario}.yaml")
+    small = load_params(ROOT / "tests/data/small/small.yaml").params
+    assert small is not None
+    result = simulate(small, scen, SeedTracker(), max_time_s=1500)
+    doc = summary(result)
+    assert doc["score"]["time_outside_area_s"] == 0.0, doc["score"]
+    assert any(
+        e.startswith("guard: flown as asked, the vehicle would leave the area by")
+        for _, e in result.event_list
+    )

@@ -60,16 +60,19 @@ def excursion_m(
     model: VehicleModel | None = None,
     max_s: float = 4 * 3600.0,
     current_mps: tuple[float, float] = (0.0, 0.0),
+    start_speed_mps: float = 0.0,
 ) -> float:
     """How far (m) outside ``area`` the stub's vehicle model goes flying these Local points
     (m) at ``speed_mps`` from ``start_local_m``, heading ``yaw_local_rad``, in water moving
-    at ``current_mps`` (Local m/s); 0 if it stays in. Counted from the first moment inside
-    (a launch on the shore is not an excursion)."""
+    at ``current_mps`` (Local m/s), moving at ``start_speed_mps`` (m/s) to begin with; 0 if
+    it stays in. Counted from the first moment inside (a launch on the shore is not an
+    excursion)."""
     if not len(points_local_m):
         return 0.0
     # The unicycle only needs a right-handed metric frame: Local is a rotation of NED.
     vehicle = Vehicle(lambda n, e: (n, e), *start_local_m, yaw_rad=yaw_local_rad, model=model)
     vehicle.current_ne_mps = current_mps
+    vehicle.speed = start_speed_mps
     wp = Waypoint(0.0, 0.0, speed_mps=speed_mps)
     vehicle.mission = [(float(a), float(b), wp) for a, b in points_local_m]
     vehicle.state = State.RUNNING

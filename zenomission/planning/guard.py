@@ -5,7 +5,15 @@ a replayed mission), every waypoint goes through :class:`Guard` on its way to th
 vehicle. One outside the work area (by more than ``TOLERANCE_M``) is moved to the
 nearest point ``INSIDE_M`` inside the border, and the guard logs it once per list:
 ``guard: waypoint outside the area, clamped (...)``. Depth, speed and mode are kept.
-The guard sits in the command path, not in a tracker, so that no tracker can bypass it.
+
+A waypoint inside the area can still carry the vehicle out of it: one on the border at a
+sharp corner, or a reversal at the border (the faithful tracker's), is overshot by about
+the vehicle's turning radius. Given the vehicle's state and model, the guard flies each
+list with the stubs' vehicle model first; if that flight leaves the area by more than
+``MODEL_TOLERANCE_M``, the waypoints near the border are moved that much further in
+(and logged: ``guard: flown as asked, the vehicle would leave the area by X m: ...``),
+up to ``MODEL_TRIES`` times. The guard sits in the command path, not in a tracker, so
+that no tracker can bypass it.
 """
 
 from __future__ import annotations
@@ -17,6 +25,7 @@ from typing import Any
 from shapely.geometry import Point
 
 from zenomission.area import WorkArea
+from zenomission.estimate import VehicleModel, excursion_m
 from zenomission.mission import Waypoint
 from zenomission.planning.command import Commander, CommandStats
 from zenomission.route import into
@@ -25,19 +34,27 @@ from zenomission.route import into
 TOLERANCE_M = 0.01
 #: A clamped waypoint goes this far (m) inside the border, not onto it.
 INSIDE_M = 0.1
+#: A list the vehicle model flies within this (m) of the area passes as it is.
+MODEL_TOLERANCE_M = 0.05
+MODEL_TRIES = 4
+
+#: The vehicle's state for the model: (position Local m, heading rad from the a axis
+#: towards b, speed m/s).
+VehicleState = tuple[tuple[float, float], float, float]
 
 
 def clamp_into_area(
-    waypoints: Sequence[Waypoint], area: WorkArea
+    waypoints: Sequence[Waypoint], area: WorkArea, inset_m: float = 0.0
 ) -> tuple[tuple[Waypoint, ...], list[tuple[int, float]]]:
-    """``waypoints`` with every one outside ``area`` moved ``INSIDE_M`` (m) inside its
-    border, and the (index, metres outside) of those moved."""
-    inside = area.inner(INSIDE_M)
+    """``waypoints`` with every one outside ``area`` shrunk by ``inset_m`` (m) moved
+    ``INSIDE_M`` (m) inside that, and the (index, metres outside it) of those moved."""
+    zone = area.inner(inset_m) if inset_m > 0 else area.polygon
+    inside = area.inner(inset_m + INSIDE_M)
     out: list[Waypoint] = []
     moved: list[tuple[int, float]] = []
     for i, wp in enumerate(waypoints):
         p = area.to_local(wp.ll)
-        outside_m = float(area.polygon.distance(Point(p)))
+        outside_m = float(zone.distance(Point(p)))
         if outside_m <= TOLERANCE_M:
             out.append(wp)
             continue
@@ -51,15 +68,25 @@ class Guard:
     """A :class:`~zenomission.planning.command.Commander` that clamps every list into the
     work area before the commander it wraps sends it; everything else is the wrapped one's."""
 
-    def __init__(self, inner: Commander, area: WorkArea, log: Callable[[str], None]) -> None:
+    def __init__(
+        self,
+        inner: Commander,
+        area: WorkArea,
+        log: Callable[[str], None],
+        state: Callable[[], VehicleState | None] | None = None,
+        model: VehicleModel | None = None,
+    ) -> None:
         self.inner = inner
         self.area = area
         self.log = log
+        self.state = state
+        self.model = model
         #: Waypoints clamped so far.
         self.clamped = 0
 
     def replace(self, waypoints: Sequence[Waypoint], steer: bool = False) -> None:
-        """Clamp ``waypoints`` into the area, log any clamped, and pass them on."""
+        """Clamp ``waypoints`` into the area (and further in where the vehicle model flying
+        them leaves it), log any clamped, and pass them on."""
         safe, moved = clamp_into_area(waypoints, self.area)
         if moved:
             self.clamped += len(moved)
@@ -68,7 +95,47 @@ class Guard:
                 f"guard: waypoint outside the area, clamped ({len(moved)} of {len(safe)}, "
                 f"up to {worst:.2f} m outside)"
             )
-        self.inner.replace(safe, steer)
+        self.inner.replace(self._kept_in(safe), steer)
+
+    def _excursion_m(self, waypoints: Sequence[Waypoint], state: VehicleState) -> float:
+        """How far (m) the model flying ``waypoints`` from ``state`` leaves the area."""
+        pos, yaw, speed = state
+        pts = [tuple(float(x) for x in self.area.to_local(w.ll)) for w in waypoints]
+        return excursion_m(
+            pts,  # type: ignore[arg-type]
+            pos,
+            yaw,
+            self.area,
+            waypoints[0].speed_mps,
+            self.model,
+            start_speed_mps=speed,
+        )
+
+    def _kept_in(self, waypoints: tuple[Waypoint, ...]) -> tuple[Waypoint, ...]:
+        """``waypoints`` with those near the border moved in until the vehicle model flying
+        them stays in the area (see the module docstring)."""
+        state = self.state() if self.state is not None else None
+        if state is None or not waypoints:
+            return waypoints
+        out = self._excursion_m(waypoints, state)
+        if out <= MODEL_TOLERANCE_M:
+            return waypoints
+        first, inset, kept = out, 0.0, waypoints
+        for _ in range(MODEL_TRIES):
+            inset += out + INSIDE_M
+            kept, moved = clamp_into_area(waypoints, self.area, inset)
+            if not moved:
+                break
+            out = self._excursion_m(kept, state)
+            if out <= MODEL_TOLERANCE_M:
+                break
+        if kept is not waypoints:
+            self.clamped += sum(a != b for a, b in zip(kept, waypoints, strict=True))
+            self.log(
+                f"guard: flown as asked, the vehicle would leave the area by {first:.2f} m: "
+                f"waypoints moved {inset:.1f} m inside the border"
+            )
+        return kept
 
     # --- the rest of the Commander interface is the wrapped commander's -------------------
     @property

@@ -192,7 +192,13 @@ class Planner:
         self.fast = FastFrame(params.area.frame)
         self.tracker = tracker
         #: Every list goes through the guard: no waypoint outside the work area.
-        self.commander: Commander = Guard(commander, params.area, lambda text: log(self.t_s, text))
+        self.commander: Commander = Guard(
+            commander,
+            params.area,
+            lambda text: log(self.t_s, text),
+            state=self._vehicle_state,
+            model=vehicle_model(params),
+        )
         self._log = log
         self.silence_s = silence_s
         self.maps = Maps(params.area, params.radius_m)
@@ -285,6 +291,13 @@ class Planner:
             Waypoint(float(la), float(lo), p.depth_m, speed, p.control_mode, p.altitude_m, f"P{i}")
             for i, (la, lo) in enumerate(zip(np.atleast_1d(lat), np.atleast_1d(lon), strict=True))
         )
+
+    def _vehicle_state(self) -> tuple[tuple[float, float], float, float] | None:
+        """Where the vehicle is (Local m), its heading (rad, Local) and speed (m/s), for the
+        guard's model; None before the first navigation status."""
+        if self.nav is None:
+            return None
+        return self.pos_local, self.yaw_local_rad, max(0.0, self.nav.speed_mps)
 
     def current_local_mps(self) -> tuple[float, float]:
         """The estimated current in Local axes (m/s)."""

@@ -544,7 +544,12 @@ class RobustTracker:
         if c >= soglia:
             # In the patch: out at once, then let a way out (down the gradient) be flown
             # rather than replaced every second, which would only stop the vehicle there.
-            return since >= (self._gap_s(planner) if self.plan_escape else 1.0)
+            # A way that is taking it out (readings falling) is kept as long as an escape:
+            # where every replacement stops the vehicle, replacing it each second would
+            # keep the vehicle crawling in the patch.
+            if self.plan_escape or c_dot < 0.0:
+                return since >= self._gap_s(planner)
+            return since >= max(1.0, 2.0 * planner.commander.replace_cost_s())
         speed = planner.params.contour_speed_mps
         notice = planner.commander.notice_s()
         reserve = max(1.0, speed * (notice + 1.0)) + planner.commander.lead_m(speed)
