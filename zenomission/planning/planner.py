@@ -211,7 +211,7 @@ class Planner:
         #: The water's velocity, estimated from the track (Zeno's mission manager only: an
         #: autopilot holds its line against the current itself).
         self.current = CurrentEstimate(params.speed_mps)
-        #: Exploring at the contour speed (readings rising, see WARY_FRACTION).
+        #: Exploring at the contour speed (readings rising, see WARY_LEAD_S).
         self.wary = False
         self._wary_t = 0.0
         #: The exploration list last uploaded, and how far along it the vehicle has got.

@@ -208,8 +208,13 @@ class RobustTracker:
         )
         return 100.0 * planner.params.soglia * fraction
 
+    def _window_s(self, planner: Planner) -> float:
+        """Seconds (s) of readings the estimate of the reading and its rate is fitted to:
+        longer for a noisier sensor."""
+        return max(self.window_s, 2.0 + 0.4 * planner.noise_pct)
+
     def _estimate(self, planner: Planner) -> tuple[float, float]:
-        window = max(self.window_s, 2.0 + 0.4 * planner.noise_pct)
+        window = self._window_s(planner)
         recent = [r for r in planner.recent if r[0] >= planner.t_s - window]
         if not recent:
             return 0.0, 0.0
@@ -544,12 +549,13 @@ class RobustTracker:
         if c >= soglia:
             # In the patch: out at once, then let a way out (down the gradient) be flown
             # rather than replaced every second, which would only stop the vehicle there.
-            # A way that is taking it out (readings falling) is kept as long as an escape:
+            # A way that is taking it out (readings falling) is kept for as long as the
+            # readings take to tell (the estimate's window: longer for a noisy sensor):
             # where every replacement stops the vehicle, replacing it each second would
             # keep the vehicle crawling in the patch.
-            if self.plan_escape or c_dot < 0.0:
+            if self.plan_escape:
                 return since >= self._gap_s(planner)
-            return since >= max(1.0, 2.0 * planner.commander.replace_cost_s())
+            return since >= (self._window_s(planner) if c_dot < 0.0 else 1.0)
         speed = planner.params.contour_speed_mps
         notice = planner.commander.notice_s()
         reserve = max(1.0, speed * (notice + 1.0)) + planner.commander.lead_m(speed)
