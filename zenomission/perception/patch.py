@@ -33,6 +33,8 @@ from zenomission.geo import FloatArray
 
 #: Half-width (m of path) of the moving mean that smooths the track and the readings.
 SMOOTH_M = 1.0
+#: Positions are averaged over this (s) each side before anything else.
+POSITION_HALF_S = 0.5
 #: Half-width (m of path) of the moving mean that gives the track's mean line.
 WINDOW_M = 5.0
 #: The gradient is fitted in windows this long (m of path) each side, every FIT_EVERY_M.
@@ -87,7 +89,9 @@ def level_contour(readings: FloatArray, level_pct: float, inside: BaseGeometry) 
     r = np.asarray(readings, dtype=float)
     if len(r) < 10:
         return None
-    pts = r[:, 1:3]
+    # Noise on the fixes would lengthen the path (and so every window along it) and flatten
+    # the fitted gradient: the positions are first averaged over POSITION_HALF_S.
+    pts = _moving_mean(r[:, 0], r[:, 1:3], POSITION_HALF_S)
     step = np.hypot(*np.diff(pts, axis=0).T)
     keep = np.concatenate([[True], step > 1e-3])  # standing still adds nothing
     r, pts = r[keep], pts[keep]
