@@ -26,6 +26,8 @@ from conftest import (
     sitl,
     wait_until,
 )
+from zenomission.geo import FastFrame
+from zenomission.params import load_params
 from zenomission.record import read_log
 
 
@@ -136,6 +138,36 @@ def test_fly_over_a_slow_lossy_radio_link(tmp_path: Path) -> None:
     assert got["score"]["final_distance_to_recovery_m"] <= 2.0
     log = (tmp_path / "fly.jsonl").read_text()
     assert "uplink:" in log and "bytes in minute 1" in log
+
+
+def test_a_simulators_truth_is_logged_and_sensed_where_the_gps_is_wrong(tmp_path: Path) -> None:
+    """The stub's GPS is 1.5 m north and 1 m west of where the vehicle is; it says where the
+    vehicle really is in SIMSTATE, as ArduPilot's SITL does. The log keeps the truth as lat,
+    lon and what the planner saw as nav_lat, nav_lon; the virtual sensor reads the truth."""
+    port = free_port()
+    biased = "tests/data/small/biased.yaml"
+    with sitl(port, speedup="20", params=SMALL, scenario=biased):
+        proc = run_cli(
+            "fly",
+            SMALL,
+            "--connect",
+            f"udpout:127.0.0.1:{port}",
+            "--log",
+            str(tmp_path / "fly.jsonl"),
+            "--scenario",
+            biased,
+            "--max-time",
+            "60",
+            timeout_s=120,
+        )
+    assert "--max-time 60 s" in proc.stderr, proc.stderr
+    recs = [r for r in read_log(tmp_path / "fly.jsonl") if "nav_lat" in r]
+    assert len(recs) > 100
+    fast = FastFrame(load_params(ROOT / SMALL).params.area.frame)  # type: ignore[union-attr]
+    for r in recs[-50:]:
+        n, e = fast.ll2ned(r["lat"], r["lon"])
+        nn, ne = fast.ll2ned(r["nav_lat"], r["nav_lon"])
+        assert abs(nn - n - 1.5) < 0.05 and abs(ne - e + 1.0) < 0.05
 
 
 def test_mission_time_is_not_the_boot_clock_and_the_time_limit_sends_it_home(

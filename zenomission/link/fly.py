@@ -232,6 +232,8 @@ def fly(
             session.log(planner.t_s, f"reached waypoint {msg.seq - 2}")
         elif kind == "STATUSTEXT":
             session.log(planner.t_s, f"vehicle says: {str(msg.text).rstrip(chr(0))}")
+        elif kind == "SIMSTATE" and msg.get_srcSystem() == ground.target[0]:
+            session.on_truth(msg.lat / 1e7, msg.lng / 1e7)
         elif kind == "GLOBAL_POSITION_INT" and msg.get_srcSystem() == ground.target[0]:
             _position(msg, tel)
             speed = math.hypot(msg.vx, msg.vy) / 100.0

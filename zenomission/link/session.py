@@ -66,6 +66,10 @@ class Session:
         self.planner = Planner(params, tracker, self.commander, self.log)
         self.result.planner = self.planner
         self.nav: NavStatus | None = None
+        #: The vehicle's true position (NED m) where a simulator says it (SIMSTATE), else
+        #: None: the log keeps it as lat, lon (what the planner saw as nav_lat, nav_lon),
+        #: and the virtual sensor samples the water there.
+        self.truth_ne_m: tuple[float, float] | None = None
         self.t0_s: float | None = None
         self._next_sensor_t = 0.0
         self.link_lost = False
@@ -101,11 +105,15 @@ class Session:
         reading = None
         if self.sensor is not None and nav.t_s >= self._next_sensor_t:
             self._next_sensor_t = nav.t_s + 1.0 / self.sensor.frequency_hz - 1e-6
-            n, e = nav.ned_m or self.fast.ll2ned(nav.lat_deg, nav.lon_deg)
+            n, e = self.truth_ne_m or nav.ned_m or self.fast.ll2ned(nav.lat_deg, nav.lon_deg)
             reading = self.sensor.read_percent(n, e, nav.t_s)
             self._reading(nav.t_s, reading)
         self.planner.tick(nav.t_s)
         return reading
+
+    def on_truth(self, lat_deg: float, lon_deg: float) -> None:
+        """The vehicle's true position (deg), from a simulator (see ``truth_ne_m``)."""
+        self.truth_ne_m = self.fast.ll2ned(lat_deg, lon_deg)
 
     def on_reading(self, vehicle_t_s: float, c_pct: float) -> None:
         """A reading (percent, ``vehicle_t_s`` on the vehicle's clock) taken at the last
@@ -122,15 +130,17 @@ class Session:
         assert nav is not None
         self.planner.on_reading(t_s, c_pct)
         n, e = nav.ned_m or self.fast.ll2ned(nav.lat_deg, nav.lon_deg)
+        truth = self.truth_ne_m
         k = self.result.add(
             t_s,
-            (n, e),
+            truth or (n, e),
             nav.depth_m,
             nav.yaw_rad,
             nav.state,
             self.planner.phase,
             c_pct,
             nav.wp_index,
+            nav_ne_m=(n, e) if truth is not None and truth != (n, e) else None,
         )
         if self._pending:
             self.result.attach(k, self._pending)

@@ -258,7 +258,8 @@ class SitlVehicle:
         self.mission_current()
 
     def telemetry(self) -> None:
-        """GLOBAL_POSITION_INT and ATTITUDE of the current state."""
+        """GLOBAL_POSITION_INT and ATTITUDE of the current state (and SIMSTATE, the true
+        position, when the navigation the stub reports is not it)."""
         v = self.vehicle
         lat, lon = self.fast.ned2ll(*self.world.reported_ne_m)
         vn, ve = v.ground_velocity_ne_mps()
@@ -275,6 +276,13 @@ class SitlVehicle:
             hdg,
         )
         self.conn.mav.attitude_send(self._boot_ms(), 0.0, 0.0, v.yaw, 0.0, 0.0, 0.0)
+        if self.world.reported_ne_m != (v.n, v.e):
+            # Where the vehicle really is, as ArduPilot's SITL says it (SIMSTATE): for the
+            # ground station's log and score, never for its planner.
+            tlat, tlon = self.fast.ned2ll(v.n, v.e)
+            self.conn.mav.simstate_send(
+                0.0, 0.0, v.yaw, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, round(tlat * 1e7), round(tlon * 1e7)
+            )
 
     # --- incoming ---------------------------------------------------------------------------
     def _ack(self, msg: Any, result: int, mission_type: int) -> None:
