@@ -66,10 +66,12 @@ class Session:
         self.planner = Planner(params, tracker, self.commander, self.log)
         self.result.planner = self.planner
         self.nav: NavStatus | None = None
-        #: The vehicle's true position (NED m) where a simulator says it (SIMSTATE), else
-        #: None: the log keeps it as lat, lon (what the planner saw as nav_lat, nav_lon),
-        #: and the virtual sensor samples the water there.
-        self.truth_ne_m: tuple[float, float] | None = None
+        #: Where a simulator says the vehicle really is (SIMSTATE), less where it reports
+        #: being (NED m), else None: the log keeps the truth as lat, lon (what the planner
+        #: saw as nav_lat, nav_lon), and the virtual sensor samples the water there. An
+        #: offset, not a position: the truth may come less often than the reports, and
+        #: the error it measures changes slowly.
+        self.truth_offset_m: tuple[float, float] | None = None
         self.t0_s: float | None = None
         self._next_sensor_t = 0.0
         self.link_lost = False
@@ -105,15 +107,26 @@ class Session:
         reading = None
         if self.sensor is not None and nav.t_s >= self._next_sensor_t:
             self._next_sensor_t = nav.t_s + 1.0 / self.sensor.frequency_hz - 1e-6
-            n, e = self.truth_ne_m or nav.ned_m or self.fast.ll2ned(nav.lat_deg, nav.lon_deg)
+            n, e = self._truth(nav) or nav.ned_m or self.fast.ll2ned(nav.lat_deg, nav.lon_deg)
             reading = self.sensor.read_percent(n, e, nav.t_s)
             self._reading(nav.t_s, reading)
         self.planner.tick(nav.t_s)
         return reading
 
     def on_truth(self, lat_deg: float, lon_deg: float) -> None:
-        """The vehicle's true position (deg), from a simulator (see ``truth_ne_m``)."""
-        self.truth_ne_m = self.fast.ll2ned(lat_deg, lon_deg)
+        """The vehicle's true position (deg), from a simulator (see ``truth_offset_m``)."""
+        if self.nav is None:
+            return
+        n, e = self.fast.ll2ned(lat_deg, lon_deg)
+        rn, re_ = self.nav.ned_m or self.fast.ll2ned(self.nav.lat_deg, self.nav.lon_deg)
+        self.truth_offset_m = (n - rn, e - re_)
+
+    def _truth(self, nav: NavStatus) -> tuple[float, float] | None:
+        """Where the vehicle really is (NED m) at this report, None if no simulator says."""
+        if self.truth_offset_m is None:
+            return None
+        n, e = nav.ned_m or self.fast.ll2ned(nav.lat_deg, nav.lon_deg)
+        return n + self.truth_offset_m[0], e + self.truth_offset_m[1]
 
     def on_reading(self, vehicle_t_s: float, c_pct: float) -> None:
         """A reading (percent, ``vehicle_t_s`` on the vehicle's clock) taken at the last
@@ -130,7 +143,7 @@ class Session:
         assert nav is not None
         self.planner.on_reading(t_s, c_pct)
         n, e = nav.ned_m or self.fast.ll2ned(nav.lat_deg, nav.lon_deg)
-        truth = self.truth_ne_m
+        truth = self._truth(nav)
         k = self.result.add(
             t_s,
             truth or (n, e),
