@@ -39,8 +39,8 @@ MODEL_TOLERANCE_M = 0.05
 MODEL_TRIES = 4
 
 #: The vehicle's state for the model: (position Local m, heading rad from the a axis
-#: towards b, speed m/s).
-VehicleState = tuple[tuple[float, float], float, float]
+#: towards b, speed m/s, the water's velocity Local m/s).
+VehicleState = tuple[tuple[float, float], float, float, tuple[float, float]]
 
 
 def clamp_into_area(
@@ -99,7 +99,7 @@ class Guard:
 
     def _excursion_m(self, waypoints: Sequence[Waypoint], state: VehicleState) -> float:
         """How far (m) the model flying ``waypoints`` from ``state`` leaves the area."""
-        pos, yaw, speed = state
+        pos, yaw, speed, current = state
         pts = [tuple(float(x) for x in self.area.to_local(w.ll)) for w in waypoints]
         return excursion_m(
             pts,  # type: ignore[arg-type]
@@ -108,6 +108,7 @@ class Guard:
             self.area,
             waypoints[0].speed_mps,
             self.model,
+            current_mps=current,
             start_speed_mps=speed,
         )
 

@@ -292,12 +292,16 @@ class Planner:
             for i, (la, lo) in enumerate(zip(np.atleast_1d(lat), np.atleast_1d(lon), strict=True))
         )
 
-    def _vehicle_state(self) -> tuple[tuple[float, float], float, float] | None:
-        """Where the vehicle is (Local m), its heading (rad, Local) and speed (m/s), for the
-        guard's model; None before the first navigation status."""
+    def _vehicle_state(
+        self,
+    ) -> tuple[tuple[float, float], float, float, tuple[float, float]] | None:
+        """Where the vehicle is (Local m), its heading (rad, Local), speed (m/s) and the
+        current (Local m/s, once estimated well enough to matter), for the guard's model;
+        None before the first navigation status."""
         if self.nav is None:
             return None
-        return self.pos_local, self.yaw_local_rad, max(0.0, self.nav.speed_mps)
+        current = self.current_local_mps() if self.leg_step_m() else (0.0, 0.0)
+        return self.pos_local, self.yaw_local_rad, max(0.0, self.nav.speed_mps), current
 
     def current_local_mps(self) -> tuple[float, float]:
         """The estimated current in Local axes (m/s)."""
