@@ -2,8 +2,9 @@
 
 Whatever asked for a list (a tracker, the faithful ``seed`` one included, the return,
 a replayed mission), every waypoint goes through :class:`Guard` on its way to the
-vehicle. One outside the work area (by more than ``TOLERANCE_M``) is moved to the
-nearest point ``INSIDE_M`` inside the border, and the guard logs it once per list:
+vehicle. One outside the work area (shrunk by ``nav_uncertainty_m``; by more than
+``TOLERANCE_M``) is moved to the nearest point ``INSIDE_M`` inside that border, and the
+guard logs it once per list:
 ``guard: waypoint outside the area, clamped (...)``. Depth, speed and mode are kept.
 
 A waypoint inside the area can still carry the vehicle out of it: one on the border at a
@@ -35,7 +36,7 @@ TOLERANCE_M = 0.01
 #: A clamped waypoint goes this far (m) inside the border, not onto it.
 INSIDE_M = 0.1
 #: A list the vehicle model flies within this (m) of the area passes as it is.
-MODEL_TOLERANCE_M = 0.05
+MODEL_TOLERANCE_M = 0.01
 MODEL_TRIES = 4
 
 #: The vehicle's state for the model: (position Local m, heading rad from the a axis
@@ -75,9 +76,13 @@ class Guard:
         log: Callable[[str], None],
         state: Callable[[], VehicleState | None] | None = None,
         model: VehicleModel | None = None,
+        inset_m: float = 0.0,
     ) -> None:
         self.inner = inner
         self.area = area
+        #: Waypoints are kept this far (m) inside the border: how wrong the vehicle's
+        #: position may be (``nav_uncertainty_m``).
+        self.inset_m = inset_m
         self.log = log
         self.state = state
         self.model = model
@@ -87,7 +92,7 @@ class Guard:
     def replace(self, waypoints: Sequence[Waypoint], steer: bool = False) -> None:
         """Clamp ``waypoints`` into the area (and further in where the vehicle model flying
         them leaves it), log any clamped, and pass them on."""
-        safe, moved = clamp_into_area(waypoints, self.area)
+        safe, moved = clamp_into_area(waypoints, self.area, self.inset_m)
         if moved:
             self.clamped += len(moved)
             worst = max(m for _, m in moved)
@@ -121,7 +126,7 @@ class Guard:
         out = self._excursion_m(waypoints, state)
         if out <= MODEL_TOLERANCE_M:
             return waypoints
-        first, inset, kept = out, 0.0, waypoints
+        first, inset, kept = out, self.inset_m, waypoints
         for _ in range(MODEL_TRIES):
             inset += out + INSIDE_M
             kept, moved = clamp_into_area(waypoints, self.area, inset)
@@ -134,7 +139,7 @@ class Guard:
             self.clamped += sum(a != b for a, b in zip(kept, waypoints, strict=True))
             self.log(
                 f"guard: flown as asked, the vehicle would leave the area by {first:.2f} m: "
-                f"waypoints moved {inset:.1f} m inside the border"
+                f"waypoints moved {inset + INSIDE_M:.1f} m inside the border"
             )
         return kept
 
