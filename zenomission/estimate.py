@@ -78,8 +78,7 @@ def excursion_m(
     vehicle.state = State.RUNNING
     track: list[tuple[float, float]] = []
     steps = 0
-    # To the end of the list, then as it coasts to a stop past the last waypoint.
-    while (vehicle.state is State.RUNNING or vehicle.speed > 0.01) and steps * STEP_S < max_s:
+    while vehicle.state is State.RUNNING and steps * STEP_S < max_s:
         vehicle.advance(STEP_S)
         steps += 1
         if steps % 2 == 0:  # every 0.2 s: an excursion lasts seconds
