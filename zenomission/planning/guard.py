@@ -129,18 +129,23 @@ class Guard:
         first, inset, kept = out, self.inset_m, waypoints
         for _ in range(MODEL_TRIES):
             inset += out + INSIDE_M
-            kept, moved = clamp_into_area(waypoints, self.area, inset)
+            moved_in, moved = clamp_into_area(waypoints, self.area, inset)
             if not moved:
-                break
+                break  # nothing that near the border: the excursion is the turn onto it
+            kept = moved_in
             out = self._excursion_m(kept, state)
             if out <= MODEL_TOLERANCE_M:
                 break
-        if kept is not waypoints:
-            self.clamped += sum(a != b for a, b in zip(kept, waypoints, strict=True))
-            self.log(
-                f"guard: flown as asked, the vehicle would leave the area by {first:.2f} m: "
-                f"waypoints moved {inset + INSIDE_M:.1f} m inside the border"
+        changed = sum(a != b for a, b in zip(kept, waypoints, strict=True))
+        self.clamped += changed
+        self.log(
+            f"guard: flown as asked, the vehicle would leave the area by {first:.2f} m: "
+            + (
+                f"{changed} waypoint(s) moved up to {inset + INSIDE_M:.1f} m inside the border"
+                if changed
+                else "turning onto the list from where it is (no waypoint near the border)"
             )
+        )
         return kept
 
     # --- the rest of the Commander interface is the wrapped commander's -------------------
