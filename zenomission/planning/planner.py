@@ -819,6 +819,7 @@ class Planner:
                 self.params.speed_mps,
                 model,
                 current_mps=self.current_local_mps() if self.leg_step_m() else (0.0, 0.0),
+                start_speed_mps=self.nav.speed_mps if self.nav is not None else 0.0,
             )
             if out <= KEEP_INSIDE_TOLERANCE_M:
                 break
