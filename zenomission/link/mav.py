@@ -13,6 +13,11 @@ os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink import mavutil
 
+if not str(mavutil.mavlink.WIRE_PROTOCOL_VERSION).startswith("2"):
+    # pymavlink was imported before this module (by a caller's own mavwp, say): its
+    # dialect is MAVLink 1 while MAVLINK20 now says 2; load the MAVLink 2 one for all.
+    mavutil.set_dialect(mavutil.current_dialect)
+
 mavlink = mavutil.mavlink
 
 MISSION = mavlink.MAV_MISSION_TYPE_MISSION

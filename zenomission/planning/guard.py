@@ -2,9 +2,9 @@
 
 Whatever asked for a list (a tracker, the faithful ``seed`` one included, the return,
 a replayed mission), every waypoint goes through :class:`Guard` on its way to the
-vehicle. One outside the work area (shrunk by ``nav_uncertainty_m``; by more than
-``TOLERANCE_M``) is moved to the nearest point ``INSIDE_M`` inside that border, and the
-guard logs it once per list:
+vehicle. One outside the work area (shrunk by the guard's ``inset_m``, 0 by default; by
+more than ``TOLERANCE_M``) is moved to the nearest point ``INSIDE_M`` inside that border,
+and the guard logs it once per list:
 ``guard: waypoint outside the area, clamped (...)``. Depth, speed and mode are kept.
 
 A waypoint inside the area can still carry the vehicle out of it: one on the border at a
@@ -80,8 +80,8 @@ class Guard:
     ) -> None:
         self.inner = inner
         self.area = area
-        #: Waypoints are kept this far (m) inside the border: how wrong the vehicle's
-        #: position may be (``nav_uncertainty_m``).
+        #: Waypoints are kept this far (m) inside the border (the planner keeps its own
+        #: clearance; the recovery point, often on the shore, must stay reachable).
         self.inset_m = inset_m
         self.log = log
         self.state = state

@@ -198,7 +198,6 @@ class Planner:
             lambda text: log(self.t_s, text),
             state=self._vehicle_state,
             model=vehicle_model(params),
-            inset_m=params.nav_uncertainty_m,
         )
         self._log = log
         self.silence_s = silence_s
