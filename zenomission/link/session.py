@@ -12,6 +12,7 @@ its mission at t = 0 like any other.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 
@@ -29,6 +30,8 @@ from zenomission.sim.sensor import Sensor
 
 #: While the vehicle is silent, it is reported at this period (s of wall time).
 SILENT_REPORT_S = 60.0
+#: A simulator's truth (SIMSTATE) this near (m) the position reported is taken as no error.
+TRUTH_MIN_M = 0.5
 
 
 class Session:
@@ -119,7 +122,11 @@ class Session:
             return
         n, e = self.fast.ll2ned(lat_deg, lon_deg)
         rn, re_ = self.nav.ned_m or self.fast.ll2ned(self.nav.lat_deg, self.nav.lon_deg)
-        self.truth_offset_m = (n - rn, e - re_)
+        offset = (n - rn, e - re_)
+        # An autopilot's estimate against its own simulator is centimetres off, and SIMSTATE
+        # is not sent at the instant of the position report it is paired with here: an
+        # offset that small is taken as none.
+        self.truth_offset_m = offset if math.hypot(*offset) >= TRUTH_MIN_M else None
 
     def _truth(self, nav: NavStatus) -> tuple[float, float] | None:
         """Where the vehicle really is (NED m) at this report, None if no simulator says."""
