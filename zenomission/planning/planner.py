@@ -214,9 +214,8 @@ class Planner:
         #: Exploring at the contour speed (readings rising, see WARY_LEAD_S).
         self.wary = False
         self._wary_t = 0.0
-        #: The exploration list last uploaded, and how far along it the vehicle has got.
+        #: The exploration list last uploaded.
         self._sent: tuple[Waypoint, ...] = ()
-        self._sent_k = 0
         #: No current samples before this time (s): the vehicle is changing speed.
         self._settled_t = 0.0
         #: The current (m/s) the exploration's legs were last cut for (see densify).
@@ -406,7 +405,7 @@ class Planner:
 
     def _send_exploration(self, waypoints: tuple[Waypoint, ...]) -> None:
         """Upload an exploration list (and remember it, see :meth:`_respeed`)."""
-        self._sent, self._sent_k = waypoints, 0
+        self._sent = waypoints
         self.commander.replace(waypoints)
 
     def _respeed(self) -> None:
@@ -415,7 +414,7 @@ class Planner:
         if not self._sent:
             return
         pts = np.array([self.area.to_local(w.ll) for w in self._sent])
-        k = self._leg_ahead(pts, self._sent_k)
+        k = self._leg_ahead(pts, 0)
         speed = self.exploring_speed_mps() or self.params.speed_mps
         self._send_exploration(
             tuple(dataclasses.replace(w, speed_mps=speed) for w in self._sent[k:])
