@@ -240,7 +240,8 @@ def scenario(family: str, spec_name: str, area: WorkArea, seed: int) -> dict[str
 def write_suite(
     folder: Path, families: tuple[str, ...] = FAMILIES, seeds: int = 7, force: bool = False
 ) -> list[tuple[Path, Path]]:
-    """Write the parameter files and scenarios; return the (params, scenario) pairs in order."""
+    """Write the parameter files and scenarios; return the (params, scenario) pairs in the
+    order :func:`read_suite` gives them."""
     folder.mkdir(parents=True, exist_ok=True)
     pairs = []
     for spec in AREAS:
@@ -263,14 +264,33 @@ def write_suite(
                 if not path.exists() or path.read_text() != text:
                     write_atomic(path, text, force=True)
                 pairs.append((params_path, path))
-    return pairs
+    return sorted(pairs, key=_suite_order)
 
 
 def read_suite(folder: Path) -> list[tuple[Path, Path]]:
-    """The (params, scenario) pairs of a suite folder written by :func:`write_suite`."""
+    """The (params, scenario) pairs of a suite folder written by :func:`write_suite`, in
+    the order it wrote them (so a bench of the folder lists its missions as the bench that
+    generated it did)."""
     pairs = []
-    for params_path in sorted(folder.glob("*.params.yaml")):
+    for params_path in folder.glob("*.params.yaml"):
         area = params_path.name.removesuffix(".params.yaml")
-        for scen in sorted((folder / area).glob("*.yaml")):
+        for scen in (folder / area).glob("*.yaml"):
             pairs.append((params_path, scen))
-    return pairs
+    return sorted(pairs, key=_suite_order)
+
+
+def _suite_order(pair: tuple[Path, Path]) -> tuple[int, str, int, str, int, str]:
+    """Areas in :data:`AREAS` order, then families in :data:`ALL_FAMILIES` order, then
+    seeds by number; names not of ours after those, alphabetically."""
+    params_path, scen = pair
+    area = params_path.name.removesuffix(".params.yaml")
+    areas = [spec.name for spec in AREAS]
+    family, _, seed = scen.stem.rpartition("_")
+    return (
+        areas.index(area) if area in areas else len(areas),
+        area,
+        ALL_FAMILIES.index(family) if family in ALL_FAMILIES else len(ALL_FAMILIES),
+        scen.stem if family not in ALL_FAMILIES else family,
+        int(seed) if seed.isdigit() else -1,
+        scen.name,
+    )

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -50,7 +49,14 @@ def _csv_list(value: str, known: tuple[str, ...] | list[str], what: str) -> tupl
     type=click.IntRange(1, 64),
     default=2,
     show_default=True,
-    help="Parallel processes.",
+    help="Parallel processes (ignored with --scheduler).",
+)
+@click.option(
+    "--scheduler",
+    metavar="tcp://HOST:PORT",
+    default=None,
+    help="Run the missions on this Dask scheduler's workers instead of local processes "
+    "(pip install 'zenomission[dask]'; the report is the same).",
 )
 @click.option(
     "-o",
@@ -73,6 +79,7 @@ def command(
     trackers: str,
     seeds: int,
     workers: int,
+    scheduler: str | None,
     report_dir: str,
     examples: bool,
     force: bool,
@@ -87,13 +94,20 @@ def command(
     for any --workers.
 
     \b
+    With --scheduler the missions run on a Dask cluster (``dask scheduler``, then
+    ``dask worker tcp://HOST:8786`` on each machine, each with this zenomission). The
+    files travel with the missions, so the workers need no shared folder; a worker that
+    dies has its missions re-run on another.
+
+    \b
     Examples:
       zenomission bench --families all --seeds 7 --workers 2 -o bench-report
       zenomission bench bench-report/suite --trackers robust -o bench-again
+      zenomission bench bench-report/suite --scheduler tcp://127.0.0.1:8786 -o on-dask
     """
+    from zenomission.bench.execute import check_reachable, run_dask, run_local
     from zenomission.bench.families import ALL_FAMILIES, read_suite, write_suite
     from zenomission.bench.report import csv_text, markdown, targets
-    from zenomission.bench.runner import run_mission
 
     out = Path(report_dir)
     names = _csv_list(trackers, list(TRACKERS), "tracker")
@@ -102,6 +116,8 @@ def command(
     report_md = out / "report.md"
     if report_md.exists() and not force:
         raise OutputExistsError(f"{report_md}: exists (use --force to overwrite it)")
+    if scheduler is not None:
+        check_reachable(scheduler)
     out.mkdir(parents=True, exist_ok=True)
     if families is not None:
         fams = ALL_FAMILIES if families == "all" else _csv_list(families, ALL_FAMILIES, "family")
@@ -114,23 +130,26 @@ def command(
                 f"{suite_dir}: no suite here (expected AREA.params.yaml and AREA/*.yaml)"
             )
     jobs = [(str(p), str(s), t) for t in names for p, s in pairs]
-    rows: list[dict[str, Any]] = [{}] * len(jobs)
     progress = None
+    on_result = None
     if err_console.is_terminal:
         from rich.progress import Progress
 
         progress = Progress(console=err_console, transient=True)
-        task = progress.add_task("missions", total=len(jobs))
+        task = progress.add_task(
+            f"missions on {scheduler}" if scheduler else "missions", total=len(jobs)
+        )
         progress.start()
-    try:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = {pool.submit(run_mission, *job): k for k, job in enumerate(jobs)}
-            from concurrent.futures import as_completed
 
-            for fut in as_completed(futures):
-                rows[futures[fut]] = fut.result()
-                if progress is not None:
-                    progress.advance(task)
+        def on_result(k: int, row: dict[str, Any]) -> None:
+            assert progress is not None
+            progress.advance(task)
+
+    try:
+        if scheduler is not None:
+            rows = run_dask(jobs, scheduler, on_result)
+        else:
+            rows = run_local(jobs, workers, on_result)
     finally:
         if progress is not None:
             progress.stop()
