@@ -236,6 +236,9 @@ def test_with_a_scenario_the_node_is_its_own_sensing_team(
             LAKE,
             "--scenario",
             ROUND,
+            # Its diagonal crosses the patch within the 450 s (the lawnmower: after 640 s).
+            "--explore",
+            "clessidra-rombo",
             "--log",
             str(log),
             "--bag",
@@ -250,7 +253,7 @@ def test_with_a_scenario_the_node_is_its_own_sensing_team(
     assert node.returncode == 1 and "--max-time 450 s" in node.stderr, node.stderr
     recs = [json.loads(line) for line in log.read_text().splitlines()]
     events = " ".join(r.get("event", "") for r in recs)
-    assert "patch detected" in events
+    assert "exploration: clessidra-rombo" in events and "patch detected" in events
     assert max(r["c"] for r in recs) >= 40.0
     counts = bag_counts(bag, env)
     assert counts["/percentuale_inquinante"] == len(recs)

@@ -79,7 +79,9 @@ def test_a_fast_boat_slows_down_for_the_patch_and_goes_round_it_at_the_contour_s
     sc = doc["score"]
     assert sc["contour_coverage"] >= 0.95 and sc["max_intrusion_m"] <= 1.0
     assert sc["time_outside_area_s"] <= 0.5 and sc["final_distance_to_recovery_m"] <= 3.0
-    assert doc["duration_s"] < 0.6 * slow["duration_s"]
+    # Three times Zeno's speed is not a third of its time on a 34 m x 26 m area: turns,
+    # slowing down round the patch, and a wider inset that leaves a gap to sweep.
+    assert doc["duration_s"] < 0.75 * slow["duration_s"]
     events = [text for _, text in result.event_list]
     assert any(text.startswith("readings rising") for text in events)
     assert any(text.startswith("readings low again: exploring at 1.5 m/s") for text in events)
@@ -136,7 +138,10 @@ def test_same_seed_same_bytes_other_seed_other_bytes(tmp_path: Path) -> None:
         logs.append(log.read_bytes())
         recs = [json.loads(line) for line in log.read_text().splitlines()]
         assert "time budget (--max-time 300 s): headed home" in log.read_text()
-        assert recs[-1]["t"] <= 300.0 and recs[-1]["phase"] == "done"
+        assert recs[-1]["t"] <= 300.0
+        # Home: the last record is done, or carries the change to done (its sample came
+        # before the navigation message of the same instant).
+        assert recs[-1]["phase"] == "done" or "-> done" in recs[-1].get("event", "")
         assert not (tmp_path / f"{name}.jsonl.part").exists()
     assert logs[0] == logs[1]
     assert logs[0] != logs[2]
@@ -168,11 +173,18 @@ def test_simulate_cli_writes_log_summary_plot(tmp_path: Path) -> None:
     assert "RUNNING" in {r["state"] for r in records}
     # IDLE -> READY -> RUNNING, each command answered a round trip (0.2 s) later.
     first = "; ".join(r.get("event", "") for r in records if r["t"] <= 1.0)
-    assert "upload 9 waypoints" in first and first.index("upload") < first.index("start")
+    # The lake's lawnmower: 12 lines, 24 waypoints, uploaded whole before the start.
+    assert "exploration: 12 transects 6 m apart; upload 24 waypoints" in first
+    assert first.index("upload") < first.index("start")
     assert records[0]["state"] == "IDLE" and records[10]["state"] == "RUNNING"
     doc = json.loads(summ.read_text())
     for key in ("phase_durations_s", "path_length_m", "detection_t_s", "circumnavigation", "score"):
         assert key in doc
+    explored = doc["exploration"]
+    assert explored["duration_s"] == doc["phase_durations_s"]["explore"]
+    assert 0.85 <= explored["area_coverage"] <= 1.0  # the patch itself is gone round, not crossed
+    assert explored["lawnmower_estimate_s"] == pytest.approx(1806.2, abs=1.0)
+    assert "exploration" in proc.stdout and "lawnmower" in proc.stdout
     for key in (
         "contour_coverage",
         "mean_distance_m",

@@ -214,8 +214,9 @@ def test_the_planner_told_the_sensor_lag_places_readings_where_the_water_was() -
     scen, _ = require_scenario(ROOT / "tests/data/small/round.yaml")
     slow = dataclasses.replace(scen, lag_s=1.5)
     told = dataclasses.replace(params, sensor_lag_s=1.5)
-    naive = summary(simulate(params, slow, RobustTracker()))["score"]
-    aware = summary(simulate(told, slow, RobustTracker()))["score"]
+    # Flown into the patch head on (the clessidra-rombo's diagonal), where a late turn shows.
+    naive = summary(simulate(params, slow, RobustTracker(exploration="clessidra-rombo")))["score"]
+    aware = summary(simulate(told, slow, RobustTracker(exploration="clessidra-rombo")))["score"]
     # Not told, the vehicle turns 1.5 s late: deeper into the patch (0.81 m against 0.65 m)
     # and further from the contour on average.
     assert naive["max_intrusion_m"] > aware["max_intrusion_m"] + 0.1

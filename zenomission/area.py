@@ -182,10 +182,13 @@ class WorkArea:
         lat, lon = self.frame.local2geodetic(point_local_m[0], point_local_m[1])
         return float(lat), float(lon)
 
-    def path_coverage(self, path_local_m: FloatArray, radius_m: float) -> float:
-        """Fraction (0..1) of the area within ``radius_m`` (m) of the polyline given in Local m."""
+    def path_coverage(
+        self, path_local_m: FloatArray, radius_m: float, quad_segs: int = 16
+    ) -> float:
+        """Fraction (0..1) of the area within ``radius_m`` (m) of the polyline given in Local
+        m (its round ends and corners drawn with ``quad_segs`` segments a quarter circle)."""
         if len(path_local_m) == 0:
             return 0.0
         geom = Point(path_local_m[0]) if len(path_local_m) == 1 else LineString(path_local_m)
-        covered = shapely.intersection(geom.buffer(radius_m, quad_segs=16), self.polygon)
+        covered = shapely.intersection(geom.buffer(radius_m, quad_segs=quad_segs), self.polygon)
         return float(covered.area / self.polygon.area)

@@ -56,14 +56,15 @@ def excursion_m(
     start_local_m: tuple[float, float],
     yaw_local_rad: float,
     area: WorkArea,
-    speed_mps: float,
+    speed_mps: float | Sequence[float],
     model: VehicleModel | None = None,
     max_s: float = 4 * 3600.0,
     current_mps: tuple[float, float] = (0.0, 0.0),
     start_speed_mps: float = 0.0,
 ) -> float:
     """How far (m) outside ``area`` the stub's vehicle model goes flying these Local points
-    (m) at ``speed_mps`` from ``start_local_m``, heading ``yaw_local_rad``, in water moving
+    (m) at ``speed_mps`` (one speed, or one per point) from ``start_local_m``, heading
+    ``yaw_local_rad``, in water moving
     at ``current_mps`` (Local m/s), moving at ``start_speed_mps`` (m/s) to begin with; 0 if
     it stays in. Counted from the first moment inside (a launch on the shore is not an
     excursion)."""
@@ -73,8 +74,15 @@ def excursion_m(
     vehicle = Vehicle(lambda n, e: (n, e), *start_local_m, yaw_rad=yaw_local_rad, model=model)
     vehicle.current_ne_mps = current_mps
     vehicle.speed = start_speed_mps
-    wp = Waypoint(0.0, 0.0, speed_mps=speed_mps)
-    vehicle.mission = [(float(a), float(b), wp) for a, b in points_local_m]
+    speeds = (
+        [float(speed_mps)] * len(points_local_m)
+        if isinstance(speed_mps, int | float)
+        else list(speed_mps)
+    )
+    vehicle.mission = [
+        (float(a), float(b), Waypoint(0.0, 0.0, speed_mps=v))
+        for (a, b), v in zip(points_local_m, speeds, strict=True)
+    ]
     vehicle.state = State.RUNNING
     track: list[tuple[float, float]] = []
     steps = 0

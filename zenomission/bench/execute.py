@@ -1,7 +1,8 @@
 """Where the bench's missions run: local processes, or a Dask cluster.
 
 Both take the same jobs and return the same rows, in job order, so a report does not
-depend on where it was computed. A job is ``(params_path, scenario_path, tracker)``.
+depend on where it was computed. A job is ``(params_path, scenario_path, tracker,
+exploration)`` (exploration None: the tracker's own).
 On a cluster the files' contents travel with the job, so the workers need zenomission
 (the same version) but not the suite's folder.
 """
@@ -20,7 +21,7 @@ from urllib.parse import urlsplit
 from zenomission.bench.runner import run_mission
 from zenomission.errors import InputError, ZenoError
 
-Job = tuple[str, str, str]
+Job = tuple[str, str, str, str | None]
 Row = dict[str, Any]
 #: Called with (job index, row) as each mission's result arrives.
 OnResult = Callable[[int, Row], None]
@@ -43,21 +44,27 @@ def run_local(jobs: Sequence[Job], workers: int, on_result: OnResult | None = No
     return rows
 
 
-def _texts(job: Job) -> tuple[str, str, str, str, str]:
+def _texts(job: Job) -> tuple[str, str, str, str, str, str | None]:
     """The job as (params file name, its text, scenario path under the suite, its text,
-    tracker): what a worker with no access to our files needs."""
-    params, scen, tracker = (Path(job[0]), Path(job[1]), job[2])
+    tracker, exploration): what a worker with no access to our files needs."""
+    params, scen = Path(job[0]), Path(job[1])
     return (
         params.name,
         params.read_text(encoding="utf-8"),
         f"{scen.parent.name}/{scen.name}",
         scen.read_text(encoding="utf-8"),
-        tracker,
+        job[2],
+        job[3],
     )
 
 
 def run_mission_texts(
-    params_name: str, params_text: str, scen_rel: str, scen_text: str, tracker: str
+    params_name: str,
+    params_text: str,
+    scen_rel: str,
+    scen_text: str,
+    tracker: str,
+    exploration: str | None,
 ) -> Row:
     """:func:`run_mission` on files given by content, laid out as in a suite folder in a
     temporary directory of the worker (the row names only the file names)."""
@@ -67,7 +74,7 @@ def run_mission_texts(
         scen.parent.mkdir(parents=True, exist_ok=True)
         params.write_text(params_text, encoding="utf-8")
         scen.write_text(scen_text, encoding="utf-8")
-        return run_mission(str(params), str(scen), tracker)
+        return run_mission(str(params), str(scen), tracker, exploration)
 
 
 def _worker_version() -> str:

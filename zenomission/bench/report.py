@@ -27,6 +27,11 @@ COLUMNS = (
     "return_reached",
     "final_distance_m",
     "timed_out",
+    "detection_t_s",
+    "exploration_s",
+    "area_coverage",
+    "lawnmower_s",
+    "mission_over_least",
     "patch_iou",
     "patch_hausdorff_m",
     "patch_area_error",
@@ -107,7 +112,39 @@ def targets(rows: Sequence[dict[str, Any]]) -> list[tuple[str, str, bool]]:
     iou_med = statistics.median(ious) if ious else float("nan")
     h_med = statistics.median(hausdorff) if hausdorff else float("nan")
     close_area = sum(1 for e in errors if abs(e) <= 0.15) / len(errors) if errors else float("nan")
+    bare = [r for r in rows if r["family"] == "none" and r.get("mission_over_least") is not None]
+    bare_ratio = max((float(r["mission_over_least"]) for r in bare), default=float("nan"))
+    bare_cover = min((float(r["area_coverage"]) for r in bare), default=float("nan"))
+    with_patch = [
+        float(r["mission_over_least"])
+        for r in rows
+        if r["family"] != "none" and r.get("mission_over_least") is not None
+    ]
+    patch_ratio = statistics.median(with_patch) if with_patch else float("nan")
+    time_targets: list[tuple[str, str, bool]] = []
+    if bare:
+        time_targets += [
+            (
+                f"no patch: mission <= 1.10 x a lawnmower's estimate (worst of {len(bare)})",
+                f"{bare_ratio:.3f} x",
+                bare_ratio <= 1.10,
+            ),
+            (
+                "no patch: the true path within r of >= 95 % of the area (least)",
+                f"{100 * bare_cover:.1f} %",
+                bare_cover >= 0.95,
+            ),
+        ]
+    if with_patch:
+        time_targets.append(
+            (
+                "patches: mission <= 1.15 x (lawnmower + contours at the tracking speed), median",
+                f"{patch_ratio:.3f} x",
+                patch_ratio <= 1.15,
+            )
+        )
     return [
+        *time_targets,
         ("completion >= 95 % of missions", f"{100 * completed:.1f} %", completed >= 0.95),
         ("0 missions outside the work area", f"{outside}", outside == 0),
         ("max intrusion <= 1 m in >= 95 % of missions", f"{100 * shallow:.1f} %", shallow >= 0.95),
@@ -130,9 +167,17 @@ def targets(rows: Sequence[dict[str, Any]]) -> list[tuple[str, str, bool]]:
     ]
 
 
-def markdown(rows: Sequence[dict[str, Any]], trackers: Sequence[str], default: str) -> str:
-    """The report: the targets for the default tracker, then a table per family and tracker."""
+def markdown(
+    rows: Sequence[dict[str, Any]],
+    trackers: Sequence[str],
+    default: str,
+    exploration: str | None = None,
+) -> str:
+    """The report: the targets for the default tracker, then a table per family and tracker
+    (each exploring with ``exploration``, default its own)."""
     out = ["# zenomission bench", ""]
+    if exploration is not None:
+        out += [f"Every tracker explored with `--explore {exploration}`.", ""]
     for tracker in trackers:
         sub = [r for r in rows if r["tracker"] == tracker]
         out += [
@@ -152,8 +197,8 @@ def markdown(rows: Sequence[dict[str, Any]], trackers: Sequence[str], default: s
         "",
     ]
     out += [
-        "| family | tracker | missions | completed | intrusion <= 1 m | <= 0.5 m outside | return reached | pass | mean dist (m, median) | p95 dist (m, median) | circ / lower bound (median) | mission time (s, median) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| family | tracker | missions | completed | intrusion <= 1 m | <= 0.5 m outside | return reached | pass | mean dist (m, median) | p95 dist (m, median) | circ / lower bound (median) | mission time (s, median) | detection (s, median) | mission / least (median) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     families = sorted({r["family"] for r in rows})
     for fam in families:
@@ -169,7 +214,9 @@ def markdown(rows: Sequence[dict[str, Any]], trackers: Sequence[str], default: s
                 f"{_median([r['mean_distance_m'] for r in sub if r['mean_distance_m'] is not None])} | "
                 f"{_median([r['p95_distance_m'] for r in sub if r['p95_distance_m'] is not None])} | "
                 f"{_median([r['circ_over_lower_bound'] for r in sub if r['circ_over_lower_bound'] is not None])} | "
-                f"{_median([r['mission_time_s'] for r in sub])} |"
+                f"{_median([r['mission_time_s'] for r in sub])} | "
+                f"{_median([r['detection_t_s'] for r in sub if r.get('detection_t_s') is not None])} | "
+                f"{_median([r['mission_over_least'] for r in sub if r.get('mission_over_least') is not None])} |"
             )
     return "\n".join(out) + "\n"
 

@@ -9,7 +9,7 @@ from typing import Any
 
 from zenomission.errors import InputError
 from zenomission.params import Params, load_params
-from zenomission.planning.trackers import TRACKERS
+from zenomission.planning.trackers import make_tracker
 from zenomission.sim.run import simulate
 from zenomission.sim.scenario import Scenario, nav_error_claim_m, require_scenario
 from zenomission.sim.score import summary
@@ -36,15 +36,18 @@ def told(params: Params, scen: Scenario, max_time_s: float) -> Params:
     )
 
 
-def run_mission(params_path: str, scenario_path: str, tracker: str) -> dict[str, Any]:
-    """Run one mission and return its metrics (one CSV row)."""
+def run_mission(
+    params_path: str, scenario_path: str, tracker: str, exploration: str | None = None
+) -> dict[str, Any]:
+    """Run one mission with ``tracker`` (exploring with ``exploration``, default the
+    tracker's own) and return its metrics (one CSV row)."""
     params = load_params(params_path).params
     if params is None:
         raise InputError(f"{params_path}: not a usable parameter file")
     scen, _ = require_scenario(scenario_path)
     max_time = BASE_TIME_S + TIME_PER_M2_S * params.area.area_m2
     params = told(params, scen, max_time)
-    result = simulate(params, scen, TRACKERS[tracker](), max_time_s=max_time)
+    result = simulate(params, scen, make_tracker(tracker, exploration), max_time_s=max_time)
     doc = summary(result)
     sc = doc["score"]
     circ = doc["circumnavigation"]
@@ -61,6 +64,14 @@ def run_mission(params_path: str, scenario_path: str, tracker: str) -> dict[str,
         lower = sc["contour_length_m"] / params.speed_mps
         ratio = circ_time / lower if lower > 0 else None
     final = sc.get("final_distance_to_recovery_m", math.inf)
+    explore = doc["exploration"]
+    lawnmower = explore["lawnmower_estimate_s"]
+    # The least a mission can take: a lawnmower, and each contour once at the tracking speed.
+    least = (
+        lawnmower + (sc.get("contour_length_m") or 0.0) / params.contour_speed_mps
+        if lawnmower
+        else None
+    )
     return {
         "area": Path(params_path).name.removesuffix(".params.yaml"),
         "family": family_of(Path(scenario_path)),
@@ -79,6 +90,11 @@ def run_mission(params_path: str, scenario_path: str, tracker: str) -> dict[str,
         "return_reached": bool(doc["finished"] and final <= 2.0),
         "final_distance_m": None if math.isinf(final) else final,
         "timed_out": doc["timed_out"],
+        "detection_t_s": doc["detection_t_s"],
+        "exploration_s": explore["duration_s"],
+        "area_coverage": explore["area_coverage"],
+        "lawnmower_s": lawnmower,
+        "mission_over_least": round(doc["duration_s"] / least, 3) if least else None,
         # One value per completed circumnavigation, ";"-joined (see report._values).
         **{
             column: ";".join(

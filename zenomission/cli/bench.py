@@ -9,9 +9,10 @@ from typing import Any
 import click
 
 from zenomission.cli.console import console, err_console, figures_table
+from zenomission.cli.options import explore_option
 from zenomission.errors import InputError, OutputExistsError
 from zenomission.fileio import write_atomic
-from zenomission.planning.trackers import DEFAULT_TRACKER, TRACKERS
+from zenomission.planning.trackers import DEFAULT_TRACKER, TRACKERS, make_tracker
 
 
 def _csv_list(value: str, known: tuple[str, ...] | list[str], what: str) -> tuple[str, ...]:
@@ -72,6 +73,7 @@ def _csv_list(value: str, known: tuple[str, ...] | list[str], what: str) -> tupl
     show_default=True,
     help="Draw the PNG grid of example runs.",
 )
+@explore_option
 @click.option("--force", is_flag=True, help="Overwrite an existing report.")
 def command(
     suite_dir: str | None,
@@ -82,6 +84,7 @@ def command(
     scheduler: str | None,
     report_dir: str,
     examples: bool,
+    explore: str | None,
     force: bool,
 ) -> None:
     """Run every scenario of a suite with each tracker and write a report.
@@ -129,7 +132,7 @@ def command(
             raise InputError(
                 f"{suite_dir}: no suite here (expected AREA.params.yaml and AREA/*.yaml)"
             )
-    jobs = [(str(p), str(s), t) for t in names for p, s in pairs]
+    jobs = [(str(p), str(s), t, explore) for t in names for p, s in pairs]
     progress = None
     on_result = None
     if err_console.is_terminal:
@@ -155,10 +158,10 @@ def command(
             progress.stop()
     default = DEFAULT_TRACKER if DEFAULT_TRACKER in names else names[0]
     write_atomic(out / "missions.csv", csv_text(rows), force=True)
-    write_atomic(report_md, markdown(rows, names, default), force=True)
+    write_atomic(report_md, markdown(rows, names, default, explore), force=True)
     write_atomic(out / "missions.json", json.dumps(rows, indent=1) + "\n", force=True)
     if examples:
-        write_atomic(out / "examples.png", _examples(pairs, default), force=True)
+        write_atomic(out / "examples.png", _examples(pairs, default, explore), force=True)
     figures_table(
         f"targets, tracker {default} ({sum(r['tracker'] == default for r in rows)} missions)",
         [
@@ -172,7 +175,7 @@ def command(
     )
 
 
-def _examples(pairs: list[tuple[Path, Path]], tracker: str) -> bytes:
+def _examples(pairs: list[tuple[Path, Path]], tracker: str, explore: str | None) -> bytes:
     """One run per family (the first scenario of each on the first area), drawn in a grid."""
     from zenomission.bench.report import grid_png
     from zenomission.bench.runner import family_of
@@ -194,7 +197,7 @@ def _examples(pairs: list[tuple[Path, Path]], tracker: str) -> bytes:
         images.append(
             (
                 f"{fam} ({scen_path.parent.name})",
-                run_png(simulate(params, scen, TRACKERS[tracker]()), dpi=60),
+                run_png(simulate(params, scen, make_tracker(tracker, explore)), dpi=60),
             )
         )
     return grid_png(images)

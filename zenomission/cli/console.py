@@ -50,3 +50,18 @@ def duration_text(seconds: float) -> str:
     """``12 min 34 s`` from seconds."""
     minutes, sec = divmod(round(seconds), 60)
     return f"{minutes} min {sec:02d} s" if minutes else f"{sec} s"
+
+
+def exploration_text(figures: dict[str, Any]) -> str:
+    """The summary's ``exploration`` figures as one line: its time, the area it covered,
+    and against a lawnmower's estimate."""
+    text = (
+        f"{duration_text(figures['duration_s'])}, {100 * figures['area_coverage']:.0f} % of "
+        "the area within r"
+    )
+    if figures.get("lawnmower_estimate_s"):
+        text += (
+            f"; a lawnmower (lines 2 r apart) would take {duration_text(figures['lawnmower_estimate_s'])}"
+            f" ({figures['over_lawnmower']:.2f}x)"
+        )
+    return text

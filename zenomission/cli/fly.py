@@ -8,6 +8,7 @@ from zenomission.cli.console import err_console
 from zenomission.cli.options import (
     connect_option,
     end_run,
+    explore_option,
     load_or_exit,
     load_scenario_or_exit,
     open_log,
@@ -18,7 +19,7 @@ from zenomission.cli.options import (
     tracker_option,
 )
 from zenomission.cli.simulate import check_outputs
-from zenomission.planning.trackers import TRACKERS
+from zenomission.planning.trackers import make_tracker
 
 
 @click.command("fly")
@@ -29,6 +30,7 @@ from zenomission.planning.trackers import TRACKERS
     help_text="Virtual sensor on this scenario's field (for a vehicle without the sensor).",
 )
 @tracker_option
+@explore_option
 @click.option(
     "--autopilot",
     type=click.Choice(["auto", "ardupilot", "zeno"]),
@@ -65,6 +67,7 @@ def command(
     url: str,
     scenario_file: str | None,
     tracker: str,
+    explore: str | None,
     autopilot: str,
     disarm_at_end: bool,
     uplink_budget_bps: float,
@@ -112,7 +115,9 @@ def command(
     writer = open_log(log_file, force)
     try:
         with sigterm_as_interrupt():
-            result = fly(params, url, TRACKERS[tracker](), scen, options, say, writer=writer)
+            result = fly(
+                params, url, make_tracker(tracker, explore), scen, options, say, writer=writer
+            )
     except BaseException:
         writer.abandon()
         raise

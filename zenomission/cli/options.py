@@ -262,6 +262,19 @@ def tracker_option(f: Callable[..., Any]) -> Callable[..., Any]:
     )(f)
 
 
+def explore_option(f: Callable[..., Any]) -> Callable[..., Any]:
+    """``--explore PATTERN``, the online exploration (default: the tracker's own)."""
+    from zenomission.planning.planner import EXPLORATIONS
+
+    return click.option(
+        "--explore",
+        type=click.Choice(EXPLORATIONS),
+        default=None,
+        help="Exploration pattern (default: transects for the robust tracker, the report's "
+        "clessidra-rombo for seed and backup).",
+    )(f)
+
+
 master_option = click.option(
     "--master",
     "master_uri",

@@ -9,6 +9,7 @@ import click
 from zenomission.cli.console import err_console
 from zenomission.cli.options import (
     end_run,
+    explore_option,
     load_or_exit,
     load_scenario_or_exit,
     master_option,
@@ -20,12 +21,13 @@ from zenomission.cli.options import (
     tracker_option,
 )
 from zenomission.cli.simulate import check_outputs
-from zenomission.planning.trackers import TRACKERS
+from zenomission.planning.trackers import make_tracker
 
 
 @click.command("ros")
 @params_argument
 @tracker_option
+@explore_option
 @scenario_option(
     required=False,
     help_text="Virtual sensor on this scenario's field: the node samples it at each "
@@ -43,6 +45,7 @@ from zenomission.planning.trackers import TRACKERS
 def command(
     params_file: str,
     tracker: str,
+    explore: str | None,
     scenario_file: str | None,
     bag_file: str | None,
     master_uri: str | None,
@@ -79,7 +82,7 @@ def command(
         with sigterm_as_interrupt():
             result = run_node(
                 params,
-                TRACKERS[tracker](),
+                make_tracker(tracker, explore),
                 scen,
                 Path(bag_file) if bag_file else None,
                 master_uri,

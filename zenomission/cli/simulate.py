@@ -9,10 +9,12 @@ import click
 from zenomission.cli.console import (
     duration_text,
     err_console,
+    exploration_text,
     figures_table,
 )
 from zenomission.cli.options import (
     end_run,
+    explore_option,
     force_option,
     load_or_exit,
     load_scenario_or_exit,
@@ -28,7 +30,7 @@ from zenomission.cli.options import (
 )
 from zenomission.errors import OutputExistsError
 from zenomission.fileio import write_atomic
-from zenomission.planning.trackers import TRACKERS
+from zenomission.planning.trackers import make_tracker
 
 
 def check_outputs(paths: list[str | None], force: bool) -> None:
@@ -46,6 +48,7 @@ def check_outputs(paths: list[str | None], force: bool) -> None:
 @params_argument
 @scenario_option(required=True, help_text="Scenario file (templates/scenarios/).")
 @tracker_option
+@explore_option
 @click.option(
     "--seed",
     type=click.IntRange(min=0),
@@ -75,6 +78,7 @@ def command(
     params_file: str,
     scenario_file: str,
     tracker: str,
+    explore: str | None,
     seed: int | None,
     log_file: str,
     summary_file: str | None,
@@ -130,7 +134,7 @@ def command(
             result = simulate(
                 params,
                 scen,
-                TRACKERS[tracker](),
+                make_tracker(tracker, explore),
                 seed=seed,
                 max_time_s=max_time_s,
                 progress=progress,
@@ -163,6 +167,7 @@ def command(
             ", ".join(f"{k} {duration_text(v)}" for k, v in doc["phase_durations_s"].items()),
         ),
         ("path length", f"{doc['path_length_m']:.0f} m"),
+        ("exploration", exploration_text(doc["exploration"])),
         (
             "patch",
             f"detected at {duration_text(doc['detection_t_s'])}"

@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from shapely.geometry import LineString, Polygon
 
-from zenomission.area import LatLon
+from zenomission.area import LatLon, WorkArea
 from zenomission.errors import PlanningError
 from zenomission.geo import FloatArray
 from zenomission.mission import Mission
@@ -66,8 +67,94 @@ def boustrophedon(lines: list[FloatArray], flip_first: bool) -> list[FloatArray]
     return pts
 
 
+def interleaved(lines: list[FloatArray]) -> list[FloatArray]:
+    """The lines in the order 0, 2, 4, ... then ..., 5, 3, 1: the first half of the trip
+    crosses the whole area with lines twice as far apart (a patch is met in about half the
+    time a plain lawnmower takes, on average), the second fills in between and ends
+    beside the first line."""
+    return lines[0::2] + lines[1::2][::-1]
+
+
 def _path_length(pts: list[FloatArray]) -> float:
     return float(sum(np.hypot(*(b - a)) for a, b in itertools.pairwise(pts)))
+
+
+#: ``plan --pattern transects``: its lines must come within r of this share of the work
+#: area; the shortest trip is taken among the directions that do (the best one if none).
+MIN_COVERAGE = 0.95
+
+
+def shortest_sweep(
+    region: Polygon,
+    start_local_m: FloatArray,
+    end_local_m: FloatArray,
+    spacing_m: float,
+    side_headings_rad: Sequence[float] = (),
+    cover: tuple[WorkArea, float, float] | None = None,
+    interleave: bool = False,
+) -> list[FloatArray]:
+    """The back-and-forth points (Local m) over ``region``, lines ``spacing_m`` apart, whose trip start -> lines -> end is shortest: the
+    direction tried every degree and along ``side_headings_rad``, the lines in either
+    order, the first flown either way. With ``cover`` (the work area, r in m, a share)
+    only the directions whose lines come within r of that share of it count (in a long
+    thin area the shortest trip may run the lines askew and leave its ends unseen).
+    With ``interleave`` every other line is flown out and the ones between on the way
+    back (:func:`interleaved`). Empty if no line fits."""
+    headings = {math.radians(deg) for deg in range(180)}
+    headings.update(h % math.pi for h in side_headings_rad)
+    candidates: list[tuple[float, list[FloatArray]]] = []
+    for h in sorted(headings):
+        lines = sweep_lines(region, h, spacing_m)
+        if not lines:
+            continue
+        best: tuple[float, list[FloatArray]] | None = None
+        for order in (lines, lines[::-1]):
+            if interleave:
+                order = interleaved(order)
+            for flip in (False, True):
+                pts = boustrophedon(order, flip)
+                # What the vehicle flies: launch -> first line, the lines, last -> recovery.
+                key = (
+                    float(np.hypot(*(pts[0] - start_local_m)))
+                    + _path_length(pts)
+                    + float(np.hypot(*(pts[-1] - end_local_m)))
+                )
+                if best is None or key < best[0] - 1e-9:
+                    best = (key, pts)
+        assert best is not None
+        candidates.append(best)
+    if not candidates:
+        return []
+    # The first of the shortest (within 1e-9 m), in heading order.
+    shortest = min(c[0] for c in candidates)
+    ranked = sorted(
+        range(len(candidates)),
+        key=lambda k: (
+            candidates[k][0] > shortest + 1e-9,
+            candidates[k][0] if candidates[k][0] > shortest + 1e-9 else 0.0,
+            k,
+        ),
+    )
+    if cover is None:
+        return list(candidates[ranked[0]][1])
+    area, radius, share_needed = cover
+    # No better than lines over the whole region can do (a clearance wider than r).
+    reach = region.buffer(radius, quad_segs=4).intersection(area.polygon).area / area.area_m2
+    share_needed = min(share_needed, reach - 0.01)
+    best_cover = (-1.0, candidates[ranked[0]][1])
+    for k in ranked:
+        share = area.path_coverage(np.asarray(candidates[k][1]), radius, quad_segs=4)
+        if share >= share_needed:
+            return list(candidates[k][1])
+        if share > best_cover[0]:
+            best_cover = (share, candidates[k][1])
+    return list(best_cover[1])
+
+
+def side_headings_rad(params: Params) -> list[float]:
+    """The directions (rad, Local a-b plane) of the work area's four sides."""
+    v = params.area.vertices_local_m
+    return [math.atan2(*(v[(i + 1) % 4] - v[i])[::-1]) for i in range(4)]
 
 
 def transects(params: Params, start_ll_deg: LatLon, spacing_m: float | None = None) -> Mission:
@@ -86,32 +173,22 @@ def transects(params: Params, start_ll_deg: LatLon, spacing_m: float | None = No
             f"border_clearance {params.border_clearance_m:g} m leaves nothing of the work area to cover"
         )
     region = region.simplify(0)
-    start = area.to_local(start_ll_deg)
     recovery = area.to_local(params.recovery_ll_deg)
-    v = area.vertices_local_m
-    headings = {math.radians(deg) for deg in range(180)}
-    for i in range(4):
-        e = v[(i + 1) % 4] - v[i]
-        headings.add(math.atan2(e[1], e[0]) % math.pi)
-    best: tuple[float, list[FloatArray]] | None = None
-    for h in sorted(headings):
-        lines = sweep_lines(region, h, spacing)
-        if not lines:
-            continue
-        for order in (lines, lines[::-1]):
-            for flip in (False, True):
-                pts = boustrophedon(order, flip)
-                # What the vehicle flies: launch -> first line, the lines, last -> recovery.
-                key = (
-                    float(np.hypot(*(pts[0] - start)))
-                    + _path_length(pts)
-                    + float(np.hypot(*(pts[-1] - recovery)))
-                )
-                if best is None or key < best[0] - 1e-9:
-                    best = (key, pts)
-    if best is None:
+    pts = shortest_sweep(
+        region,
+        area.to_local(start_ll_deg),
+        recovery,
+        spacing,
+        side_headings_rad(params),
+        # Lines further apart than 2 r reach r of at most 2 r / spacing of the area.
+        cover=(
+            area,
+            params.radius_m,
+            MIN_COVERAGE * min(1.0, 2 * params.radius_m / spacing),
+        ),
+    )
+    if not pts:
         raise PlanningError("no transect fits inside the work area")
-    pts = list(best[1])
     names = [f"T{i + 1:02d}" for i in range(len(pts))]
     if float(np.hypot(*(pts[-1] - recovery))) > 1e-3:
         pts.append(recovery)

@@ -164,6 +164,12 @@ class Maps:
         return self._virtual(self.weight, self.wsum)
 
     @property
+    def covered(self) -> np.ndarray:
+        """True per cell that some reading's stencil reached (weight > 0)."""
+        self.flush()
+        return self.weight > 0
+
+    @property
     def reliable(self) -> FloatArray:
         """Reliability 0..100 per cell."""
         self.flush()

@@ -29,6 +29,7 @@ class BackupTracker:
     return_mode: str = "safe"
     resume_after: bool = False
     sweep_unvisited: bool = False
+    exploration: str = "clessidra-rombo"
     exploration_inset_m: float = 1.0
     margin_m: float = 2.0
     min_radius_factor: float = 3.0

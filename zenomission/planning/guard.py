@@ -38,6 +38,11 @@ INSIDE_M = 0.1
 #: A list the vehicle model flies within this (m) of the area passes as it is.
 MODEL_TOLERANCE_M = 0.01
 MODEL_TRIES = 4
+#: An excursion that comes from the turn onto a new list (no waypoint near the border)
+#: is flown with the first leg at these fractions of its speed, the first that stays in,
+#: never slower than MIN_TURN_SPEED_MPS (m/s).
+TURN_SLOWDOWNS = (0.5, 0.25)
+MIN_TURN_SPEED_MPS = 0.2
 
 #: The vehicle's state for the model: (position Local m, heading rad from the a axis
 #: towards b, speed m/s, the water's velocity Local m/s).
@@ -111,7 +116,7 @@ class Guard:
             pos,
             yaw,
             self.area,
-            waypoints[0].speed_mps,
+            [w.speed_mps for w in waypoints],
             self.model,
             current_mps=current,
             start_speed_mps=speed,
@@ -127,6 +132,11 @@ class Guard:
         if out <= MODEL_TOLERANCE_M:
             return waypoints
         first, inset, kept = out, self.inset_m, waypoints
+        # The waypoints nearest the border are moved in first, however far in they are
+        # (a corner 2 m in is overshot by a 4 m turning radius).
+        border = self.area.polygon.exterior
+        nearest = min(border.distance(Point(self.area.to_local(w.ll))) for w in waypoints)
+        inset = max(inset, nearest)
         for _ in range(MODEL_TRIES):
             inset += out + INSIDE_M
             moved_in, moved = clamp_into_area(waypoints, self.area, inset)
@@ -138,13 +148,27 @@ class Guard:
                 break
         changed = sum(a != b for a, b in zip(kept, waypoints, strict=True))
         self.clamped += changed
+        what = (
+            f"{changed} waypoint(s) moved up to {inset + INSIDE_M:.1f} m inside the border"
+            if changed
+            else ""
+        )
+        if out > MODEL_TOLERANCE_M:
+            # What is left comes from the turn onto the list from where the vehicle is:
+            # taken slower, it is tighter.
+            for factor in TURN_SLOWDOWNS:
+                speed = max(MIN_TURN_SPEED_MPS, factor * kept[0].speed_mps)
+                slowed = (replace(kept[0], speed_mps=speed), *kept[1:])
+                if self._excursion_m(slowed, state) <= MODEL_TOLERANCE_M:
+                    kept = slowed
+                    what += f"{', and' if what else ''} its first leg slowed to {speed:.2g} m/s"
+                    break
+            else:
+                what += f"{'; still' if what else ''} turning onto the list from where it is" + (
+                    "" if changed else " (no waypoint near the border)"
+                )
         self.log(
-            f"guard: flown as asked, the vehicle would leave the area by {first:.2f} m: "
-            + (
-                f"{changed} waypoint(s) moved up to {inset + INSIDE_M:.1f} m inside the border"
-                if changed
-                else "turning onto the list from where it is (no waypoint near the border)"
-            )
+            f"guard: flown as asked, the vehicle would leave the area by {first:.2f} m: {what}"
         )
         return kept
 

@@ -1,7 +1,7 @@
 """The online planner: explore, detect, go round, come home, driving the vehicle only
 through mission-manager commands.
 
-Phases: ``explore`` (clessidra-rombo from the nearest vertex, uploaded once),
+Phases: ``explore`` (the tracker's exploration, see :data:`EXPLORATIONS`, uploaded once),
 ``approach`` (the map's product reached sogliaAvvicinamento), ``circumnavigate``,
 ``reverse``, ``return``, ``done``. What happens inside approach/circumnavigate/reverse
 is the tracker's (one strategy per module: :mod:`zenomission.planning.seed` ...).
@@ -24,17 +24,19 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
+import shapely
 from shapely.geometry import LineString, Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import unary_union
 
+from zenomission.errors import PlanningError
 from zenomission.estimate import excursion_m, vehicle_model
 from zenomission.geo import FastFrame, FloatArray
 from zenomission.mission import Waypoint
 from zenomission.nav import NavStatus
 from zenomission.params import Params
 from zenomission.patterns.clessidra import clessidra_rombo
-from zenomission.patterns.transects import sweep_lines
+from zenomission.patterns.transects import shortest_sweep, side_headings_rad, sweep_lines
 from zenomission.perception.maps import Maps
 from zenomission.perception.patch import PatchEstimate, estimate_patch
 from zenomission.perception.position import CurrentEstimate, PositionFilter
@@ -42,6 +44,13 @@ from zenomission.planning.command import Commander
 from zenomission.planning.guard import Guard
 from zenomission.route import Router, into
 
+#: The online explorations (``--explore``): a lawnmower over the area, lines 2 r apart
+#: in the direction that makes the trip from the launch to the recovery point shortest;
+#: or the report's hourglass-then-rhombus, whose gaps are swept after it.
+EXPLORATIONS = ("transects", "clessidra-rombo")
+#: The online lawnmower's lines come within r of this share of the area (the vehicle's
+#: true path, which rounds the corners, a little less: the bench asks for 95 %).
+EXPLORE_COVERAGE = 0.97
 PHASES = ("explore", "approach", "circumnavigate", "reverse", "return", "done")
 #: Phases whose lists are steered stretches, replaced before their end.
 STEERED = ("approach", "circumnavigate", "reverse")
@@ -52,6 +61,9 @@ RETURN_MARGIN_M = 2.5
 #: Readings this fraction of soglia, this far (m) outside a patch gone round, mean it moved.
 MOVED_FRACTION = 0.8
 MOVED_DISTANCE_M = 2.0
+#: An exploration leg that crosses a patch gone round is flown up to this far (m) outside
+#: the margin routes keep from it, then round it.
+HUG_OFFSET_M = 0.5
 #: A moved patch is gone round again at most this many times.
 MAX_REVISITS = 3
 #: A vehicle within the border clearance first goes this far (m) inside it.
@@ -126,13 +138,15 @@ class Tracker(Protocol):
     ``return_mode`` is "perimeter" (the report's return along the border) or "safe" (a
     shortest path that keeps clear of every patch found); ``resume_after`` says whether
     exploration resumes after a patch (several patches); ``sweep_unvisited`` whether the
-    part of the area the exploration missed is swept before giving up.
+    part of the area the exploration missed is swept before giving up; ``exploration`` the
+    pattern explored with (a name in :data:`EXPLORATIONS`).
     """
 
     name: str
     return_mode: str
     resume_after: bool
     sweep_unvisited: bool
+    exploration: str
     exploration_inset_m: float
 
     def detect(self, planner: Planner) -> Fly | None:
@@ -563,22 +577,7 @@ class Planner:
             self.commander.replace(self.exploration)
             self.event(f"replaying a plan of {len(self.replay)} waypoints")
         if not self.exploration:
-            start = self.fast.ned2ll(*self.fast.local2ned(*self.pos_local))
-            # A tracker that keeps off the border keeps the border clearance too.
-            inset = self.tracker.exploration_inset_m
-            if inset > 0:
-                inset = max(inset, self.params.clearance_m)
-
-                def pattern(extra_m: float) -> list[tuple[float, float]]:
-                    plan = clessidra_rombo(self.params, start, inset_m=inset + extra_m)
-                    local = [self.area.to_local(w.ll) for w in plan.waypoints]
-                    return [(float(p[0]), float(p[1])) for p in local]
-
-                self.exploration = self.waypoints(self._kept_inside(pattern))
-            else:  # the report's own pattern, on the vertices, as it is
-                self.exploration = clessidra_rombo(self.params, start, inset_m=inset).waypoints
-            self._send_exploration(self.exploration)
-            self.event(f"exploration: clessidra-rombo from {self.exploration[0].name}")
+            self._start_exploration()
         self._check_budget()
         self._check_current()
         self.commander.step(t_s)
@@ -588,6 +587,59 @@ class Planner:
         if not self.commander.completed:
             return
         self._mission_completed()
+
+    def _start_exploration(self) -> None:
+        """Build the tracker's exploration pattern from where the vehicle is, kept inside
+        at its speed (see :meth:`_kept_inside`), and upload it."""
+        kind = self.tracker.exploration
+        if kind not in EXPLORATIONS:
+            raise ValueError(f"unknown exploration {kind!r}; choose from {', '.join(EXPLORATIONS)}")
+        start = self.fast.ned2ll(*self.fast.local2ned(*self.pos_local))
+        # A tracker that keeps off the border keeps the border clearance too.
+        inset = self.tracker.exploration_inset_m
+        if inset > 0:
+            inset = max(inset, self.params.clearance_m)
+        if kind == "transects":
+            here = np.array(self.pos_local)
+            home = np.array(self._recovery_local)
+            sides = side_headings_rad(self.params)
+
+            def pattern(extra_m: float) -> list[tuple[float, float]]:
+                region = self.area.inner(inset + extra_m)
+                if region.is_empty:
+                    return []
+                pts = shortest_sweep(
+                    region,
+                    here,
+                    home,
+                    2 * self.params.radius_m,
+                    sides,
+                    cover=(self.area, self.params.radius_m, EXPLORE_COVERAGE),
+                )
+                return [(float(p[0]), float(p[1])) for p in pts]
+
+            pts = self._kept_inside(pattern)
+            if not pts:
+                raise PlanningError(
+                    "no transect fits inside the work area, kept clear of its border"
+                )
+            self.exploration = self.waypoints(pts)
+            self.event(
+                f"exploration: {len(pts) // 2} transects {2 * self.params.radius_m:g} m apart"
+            )
+        elif inset > 0:
+
+            def pattern(extra_m: float) -> list[tuple[float, float]]:
+                plan = clessidra_rombo(self.params, start, inset_m=inset + extra_m)
+                local = [self.area.to_local(w.ll) for w in plan.waypoints]
+                return [(float(p[0]), float(p[1])) for p in local]
+
+            self.exploration = self.waypoints(self._kept_inside(pattern))
+            self.event(f"exploration: clessidra-rombo from {self.exploration[0].name}")
+        else:  # the report's own pattern, on the vertices, as it is
+            self.exploration = clessidra_rombo(self.params, start, inset_m=inset).waypoints
+            self.event(f"exploration: clessidra-rombo from {self.exploration[0].name}")
+        self._send_exploration(self.exploration)
 
     def set_budget(self, limit_s: float, label: str) -> None:
         """A run's own time limit (s): the budget becomes the tighter of it and the
@@ -600,7 +652,7 @@ class Planner:
         """Fraction (0..1) of the work area's cells that no reading has covered yet."""
         inside = self.maps.inside
         total = int(inside.sum())
-        return float((~(self.maps.weight > 0) & inside).sum() / total) if total else 0.0
+        return float((~self.maps.covered & inside).sum() / total) if total else 0.0
 
     def _check_budget(self) -> None:
         """Head home when the time left is what the way home takes (see RETURN_DETOUR)."""
@@ -759,7 +811,7 @@ class Planner:
         # A point in a patch's margin is flown to as near as the margin allows, so that the
         # leg towards it is flown up to the patch rather than dropped.
         outside = free.difference(self.patches.buffer(RETURN_MARGIN_M + 0.1))
-        for p in points_local_m:
+        for p in self._hugging(here, points_local_m):
             target = into(free, np.asarray(p, dtype=float))
             leg = router.route(here, target)
             if leg is None and not outside.is_empty:
@@ -780,6 +832,33 @@ class Planner:
         self._send_exploration(
             self.waypoints(self.densify([self.pos_local, *routed])[1:], self.exploring_speed_mps())
         )
+
+    def _hugging(
+        self,
+        start_local_m: FloatArray,
+        points_local_m: Sequence[tuple[float, float]] | Sequence[FloatArray],
+    ) -> list[FloatArray]:
+        """The points, with the two points where each leg meets the margin routes keep from
+        a patch gone round added: routed one by one, the vehicle keeps to the leg up to
+        the margin and round it, instead of a route from the leg's far ends that cuts a
+        wedge off the ground either side of the patch (left for a sweep later)."""
+        zone = self.patches.buffer(RETURN_MARGIN_M + HUG_OFFSET_M)
+        out: list[FloatArray] = []
+        a = np.asarray(start_local_m, dtype=float)
+        for p in points_local_m:
+            b = np.asarray(p, dtype=float)
+            leg = LineString([a, b])
+            crossed = leg.intersection(zone) if leg.length > 0 else Polygon()
+            if not crossed.is_empty:
+                along = [leg.project(Point(q)) for q in shapely.get_coordinates(crossed)]
+                first, last = min(along) - HUG_OFFSET_M, max(along) + HUG_OFFSET_M
+                for d in (first, last):
+                    if 0.0 < d < leg.length:
+                        q = leg.interpolate(d)
+                        out.append(np.array([q.x, q.y]))
+            out.append(b)
+            a = b
+        return out
 
     def _route_start(self, clearance_m: float) -> tuple[FloatArray, list[tuple[float, float]]]:
         """Where a route inside the area shrunk by ``clearance_m`` begins, and the points to
@@ -835,15 +914,27 @@ class Planner:
         """Transects (spacing 2 r) over the part of the area no reading covered, as Local
         points, kept ``extra_m`` (m) more than the clearance from the border."""
         free = self.area.inner(self.params.clearance_m + extra_m)
-        seen = self.maps.weight > 0
+        seen = self.maps.covered
         ca, cb = self.maps.cell_a, self.maps.cell_b
         cells = np.argwhere(~seen & self.maps.inside)
         if len(cells) == 0:
             return []
+        # Opened by r / 2: strips narrower than r are where two lines 2 r apart each reach
+        # just under r (cell centres r + half a cell away), or slivers along the border, not
+        # ground a transect would cover better; nor is a piece smaller than 2 r x 2 r.
+        opening = 0.5 * self.params.radius_m
+        gap = (
+            unary_union([box(i * ca, j * cb, (i + 1) * ca, (j + 1) * cb) for i, j in cells])
+            .buffer(-opening)
+            .buffer(opening)
+            .intersection(free)
+            # Inside a patch gone round, and the margin routes keep from it: known ground.
+            .difference(self.patches.buffer(RETURN_MARGIN_M + self.params.radius_m))
+        )
         gap = unary_union(
-            [box(i * ca, j * cb, (i + 1) * ca, (j + 1) * cb) for i, j in cells]
-        ).intersection(free)
-        if gap.is_empty or gap.area < 4 * self.params.radius_m**2:
+            [g for g in getattr(gap, "geoms", [gap]) if g.area >= 4 * self.params.radius_m**2]
+        )
+        if gap.is_empty:
             return []
         v = self.area.vertices_local_m
         e = v[1] - v[0]
@@ -851,14 +942,14 @@ class Planner:
         pts: list[tuple[float, float]] = []
         forward = True
         for seg in sweep_lines(free, heading, 2 * self.params.radius_m):
-            piece = LineString(seg).intersection(gap.buffer(self.params.radius_m))
+            line = LineString(seg)
+            piece = line.intersection(gap.buffer(self.params.radius_m))
             if piece.is_empty or piece.length < 2.0:
                 continue
-            coords = np.asarray(
-                piece.coords
-                if piece.geom_type == "LineString"
-                else max(piece.geoms, key=lambda g: g.length).coords
-            )
+            # From the first piece of the line to its last: what lies between is flown anyway.
+            along = [line.project(Point(q)) for q in shapely.get_coordinates(piece)]
+            ends = line.interpolate(min(along)), line.interpolate(max(along))
+            coords = np.array([[ends[0].x, ends[0].y], [ends[1].x, ends[1].y]])
             a, b = (coords[0], coords[-1]) if forward else (coords[-1], coords[0])
             pts += [(float(a[0]), float(a[1])), (float(b[0]), float(b[1]))]
             forward = not forward

@@ -127,6 +127,7 @@ class RobustTracker:
     return_mode: str = "safe"
     resume_after: bool = True
     sweep_unvisited: bool = True
+    exploration: str = "transects"
     exploration_inset_m: float = 1.0
     level_fraction: float = 0.85
     window_s: float = 2.0

@@ -164,6 +164,7 @@ class SeedTracker:
     return_mode: str = "perimeter"
     resume_after: bool = False
     sweep_unvisited: bool = False
+    exploration: str = "clessidra-rombo"
     exploration_inset_m: float = 0.0
     start: tuple[float, float] | None = None
     yaws_rad: list[float] = field(default_factory=list)

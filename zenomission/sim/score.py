@@ -21,6 +21,7 @@ from shapely.geometry import MultiLineString, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import unary_union
 
+from zenomission.errors import ZenoError
 from zenomission.geo import FloatArray
 from zenomission.perception.patch import filled_region
 from zenomission.record import RunResult
@@ -258,11 +259,46 @@ def summary(result: RunResult) -> dict[str, Any]:
             round(result.planner.unexplored_fraction(), 4) if result.planner else None
         ),
         "patches": patch_figures(result),
+        "exploration": exploration_figures(result),
         "score": {**score(result), "patches": patch_scores(result)},
     }
     if result.planner is not None:
         doc["commands"] = command_figures(result)
     return doc
+
+
+def exploration_figures(result: RunResult) -> dict[str, Any]:
+    """How long exploring took (s), the share of the work area within r of the true path
+    while exploring (0..1), and what a lawnmower (``plan --pattern transects``, lines 2 r
+    apart, from the same launch point to the recovery point) is estimated to take (s)."""
+    from zenomission.estimate import estimate_duration_s, vehicle_model
+    from zenomission.patterns.transects import transects
+
+    params = result.params
+    period = float(np.median(np.diff(result.t))) if len(result.t) > 1 else 0.0
+    exploring = np.array([p == "explore" for p in result.phase], dtype=bool)
+    path = path_en(result)[exploring]
+    poly = area_polygon_en(result)
+    coverage = 0.0
+    if len(path) > 1:
+        swept = shapely.LineString(path).simplify(0.05).buffer(params.radius_m)
+        coverage = float(swept.intersection(poly).area / poly.area)
+    lawnmower_s = None
+    if result.t:
+        frame = params.area.frame
+        lat, lon = frame.local2geodetic(*frame.ned2local(result.n[0], result.e[0]))
+        try:
+            mission = transects(params, (float(lat), float(lon)))
+            lawnmower_s = round(estimate_duration_s(mission, vehicle_model(params)), 1)
+        except ZenoError:  # an area no transect fits in: no figure to compare with
+            pass
+    explore_s = round(float(exploring.sum()) * period, 1)
+    return {
+        "duration_s": explore_s,
+        "area_coverage": round(coverage, 4),
+        "lawnmower_estimate_s": lawnmower_s,
+        "over_lawnmower": round(explore_s / lawnmower_s, 3) if lawnmower_s else None,
+    }
 
 
 def patch_figures(result: RunResult) -> list[dict[str, Any]]:
