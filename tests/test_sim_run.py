@@ -173,8 +173,9 @@ def test_simulate_cli_writes_log_summary_plot(tmp_path: Path) -> None:
     assert "RUNNING" in {r["state"] for r in records}
     # IDLE -> READY -> RUNNING, each command answered a round trip (0.2 s) later.
     first = "; ".join(r.get("event", "") for r in records if r["t"] <= 1.0)
-    # The lake's lawnmower: 12 lines, 24 waypoints, uploaded whole before the start.
-    assert "exploration: 12 transects 6 m apart; upload 24 waypoints" in first
+    # The lake's lawnmower: 12 lines, 24 waypoints and the first minute's legs cut (the
+    # current is not known yet: 19 more), uploaded whole before the start.
+    assert "exploration: 12 transects 6 m apart; upload 43 waypoints" in first
     assert first.index("upload") < first.index("start")
     assert records[0]["state"] == "IDLE" and records[10]["state"] == "RUNNING"
     doc = json.loads(summ.read_text())

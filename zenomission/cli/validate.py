@@ -24,9 +24,14 @@ from zenomission.summary import area_figures, mission_figures
 
 
 def exploration_figures(params: Params) -> dict[str, Any]:
-    """Clessidra-rombo length (m) and duration (s) from each vertex: min and max."""
+    """Clessidra-rombo length (m) and duration (s) from each vertex, and the lawnmower's
+    duration (s; the online exploration's, lines 2 r apart): min and max."""
     runs = [
         mission_figures(plan_exploration("clessidra-rombo", params, v), params)
+        for v in params.vertices_ll_deg
+    ]
+    lawn = [
+        mission_figures(plan_exploration("transects", params, v), params)["duration_s"]
         for v in params.vertices_ll_deg
     ]
     return {
@@ -39,6 +44,7 @@ def exploration_figures(params: Params) -> dict[str, Any]:
             min(r["duration_s"] for r in runs),
             max(r["duration_s"] for r in runs),
         ],
+        "lawnmower_duration_s": [min(lawn), max(lawn)],
         "speed_mps": params.speed_mps,
         "contour_speed_mps": round(params.contour_speed_mps, 3),
     }
@@ -147,6 +153,11 @@ def command(
         ),
         ("exploration (clessidra-rombo)", f"{lo:.0f}-{hi:.0f} m depending on the start vertex"),
         ("duration", f"{duration_text(tlo)} - {duration_text(thi)} at {f['speed_mps']:g} m/s"),
+        (
+            "exploration (transects)",
+            " - ".join(duration_text(t) for t in f["lawnmower_duration_s"])
+            + " from a vertex (the online default)",
+        ),
         ("round a patch", f"at {f['contour_speed_mps']:g} m/s" + _contour_why(result.params)),
     ]
     figures_table(f"{params_file}: OK", rows)

@@ -25,11 +25,10 @@ from typing import Protocol
 
 import numpy as np
 import shapely
-from shapely.geometry import LineString, Point, Polygon, box
+from shapely.geometry import LineString, MultiPoint, Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import unary_union
 
-from zenomission.errors import PlanningError
 from zenomission.estimate import excursion_m, vehicle_model
 from zenomission.geo import FastFrame, FloatArray
 from zenomission.mission import Waypoint
@@ -48,6 +47,8 @@ from zenomission.route import Router, into
 #: in the direction that makes the trip from the launch to the recovery point shortest;
 #: or the report's hourglass-then-rhombus, whose gaps are swept after it.
 EXPLORATIONS = ("transects", "clessidra-rombo")
+#: What the exploration missed is swept only if it is at least this share of the area.
+SWEEP_MIN_FRACTION = 0.02
 #: The online lawnmower's lines come within r of this share of the area (the vehicle's
 #: true path, which rounds the corners, a little less: the bench asks for 95 %).
 EXPLORE_COVERAGE = 0.97
@@ -92,6 +93,9 @@ CURVE_DEVIATION_M = 0.3
 MIN_LEG_M = 3.0
 CURRENT_RATIO = 0.05
 CURRENT_TRUST_S = 60.0
+#: Until then, the exploration's first stretch is cut as for a current this fraction of
+#: the speed (the bench's current family goes up to 0.3).
+UNKNOWN_CURRENT_RATIO = 0.3
 #: A vehicle that goes round patches slower than it cruises slows down to that speed when
 #: the readings' trend (over WARY_FIT_S) would reach sogliaAvvicinamento within its braking
 #: time plus WARY_LEAD_S, so that it meets a patch slow enough to turn along it; it speeds
@@ -263,6 +267,8 @@ class Planner:
         )
         self.swept = False
         self.revisits = 0
+        #: The hull of the track round the last patch (Local m), see estimate_patch.
+        self._gone_round: BaseGeometry = Polygon()
         #: Variance of the readings' noise (percent^2), estimated as they come.
         self.noise_var = (100.0 * params.std_perc) ** 2
         #: False while a link catches up on messages older than the newest it holds: the
@@ -332,6 +338,29 @@ class Planner:
         if k < CURRENT_RATIO:
             return None
         return max(MIN_LEG_M, CURVE_DEVIATION_M / (CURVE_FACTOR * k))
+
+    def _cut_while_current_unknown(
+        self, points_local_m: Sequence[tuple[float, float]]
+    ) -> list[tuple[float, float]]:
+        """On Zeno's mission manager, the first stretch of the exploration (what is flown
+        before the current can be estimated) with its legs cut as for a current of
+        UNKNOWN_CURRENT_RATIO x the speed: a lawnmower's first line runs along the border,
+        and a current across it would set the vehicle out before it is measured."""
+        pts = [(float(p[0]), float(p[1])) for p in points_local_m]
+        if self.nav is None or self.nav.state not in ZENO_STATES or len(pts) < 2:
+            return pts
+        step = max(MIN_LEG_M, CURVE_DEVIATION_M / (CURVE_FACTOR * UNKNOWN_CURRENT_RATIO))
+        reach = 1.5 * CURRENT_TRUST_S * self.params.speed_mps
+        out, flown = [pts[0]], math.dist(self.pos_local, pts[0])
+        for a, b in itertools.pairwise(pts):
+            leg = math.dist(a, b)
+            n = math.ceil(leg / step) if flown < reach else 1
+            out += [
+                (a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n)
+                for k in range(1, n + 1)
+            ]
+            flown += leg
+        return out
 
     def densify(self, points_local_m: Sequence[tuple[float, float]]) -> list[tuple[float, float]]:
         """The points with legs cut to :meth:`leg_step_m` against the current (as they are
@@ -619,15 +648,15 @@ class Planner:
                 return [(float(p[0]), float(p[1])) for p in pts]
 
             pts = self._kept_inside(pattern)
-            if not pts:
-                raise PlanningError(
-                    "no transect fits inside the work area, kept clear of its border"
+            if pts:
+                self.exploration = self.waypoints(self._cut_while_current_unknown(pts))
+                self.event(
+                    f"exploration: {len(pts) // 2} transects {2 * self.params.radius_m:g} m apart"
                 )
-            self.exploration = self.waypoints(pts)
-            self.event(
-                f"exploration: {len(pts) // 2} transects {2 * self.params.radius_m:g} m apart"
-            )
-        elif inset > 0:
+                self._send_exploration(self.exploration)
+                return
+            self.event("no transect fits inside the area kept clear of its border: clessidra-rombo")
+        if inset > 0:
 
             def pattern(extra_m: float) -> list[tuple[float, float]]:
                 plan = clessidra_rombo(self.params, start, inset_m=inset + extra_m)
@@ -934,7 +963,8 @@ class Planner:
         gap = unary_union(
             [g for g in getattr(gap, "geoms", [gap]) if g.area >= 4 * self.params.radius_m**2]
         )
-        if gap.is_empty:
+        # A corner or two is not worth the trip there and back.
+        if gap.is_empty or gap.area < SWEEP_MIN_FRACTION * self.area.area_m2:
             return []
         v = self.area.vertices_local_m
         e = v[1] - v[0]
@@ -976,6 +1006,13 @@ class Planner:
         (:attr:`known_patches`)."""
         estimate = self.tracker.patch_estimate(self)
         core = unary_union([estimate, self.patch_region()])
+        if core.is_empty and self._gone_round.area > 0:
+            # No estimate (an arc against the border the map never read at soglia): what
+            # the track went round, so that the exploration does not cross it afterwards.
+            core = self._gone_round
+            self.event(
+                f"no estimate of the patch: its track's hull ({core.area:.0f} m2) is kept clear of"
+            )
         halo = self.patch_region(100.0 * self.params.soglia_avvicinamento)
         if not core.is_empty:
             self.patches = unary_union([self.patches, core])
@@ -995,6 +1032,11 @@ class Planner:
             completed,
             self.params.sensor_lag_s,
         )
+        # Where the vehicle went round it (Local m): what a patch with no estimate is
+        # remembered as (see remember_patch).
+        self._gone_round = MultiPoint(
+            [(a, b) for _, a, b, _ in self.patch_readings]
+        ).convex_hull.intersection(self.area.polygon)
         self.patch_readings.clear()
         if found is not None and not found.region_m.is_empty:
             self.patch_estimates.append(found)
