@@ -91,15 +91,38 @@ def shortest_sweep(
     spacing_m: float,
     side_headings_rad: Sequence[float] = (),
     cover: tuple[WorkArea, float, float] | None = None,
-    interleave: bool = False,
+    interleave_within: float | None = None,
 ) -> list[FloatArray]:
-    """The back-and-forth points (Local m) over ``region``, lines ``spacing_m`` apart, whose trip start -> lines -> end is shortest: the
-    direction tried every degree and along ``side_headings_rad``, the lines in either
-    order, the first flown either way. With ``cover`` (the work area, r in m, a share)
-    only the directions whose lines come within r of that share of it count (in a long
-    thin area the shortest trip may run the lines askew and leave its ends unseen).
-    With ``interleave`` every other line is flown out and the ones between on the way
-    back (:func:`interleaved`). Empty if no line fits."""
+    """The back-and-forth points (Local m) over ``region``, lines ``spacing_m`` apart, whose
+    trip start -> lines -> end is shortest: the direction tried every degree and along
+    ``side_headings_rad``, the lines in either order, the first flown either way. With
+    ``cover`` (the work area, r in m, a share) only the directions whose lines come within
+    r of that share of it count (in a long thin area the shortest trip may run the lines
+    askew and leave its ends unseen). With ``interleave_within`` (a fraction) the lines
+    are flown :func:`interleaved` if that trip is at most that much longer. Empty if no
+    line fits."""
+    plain = _shortest(region, start_local_m, end_local_m, spacing_m, side_headings_rad, cover)
+    if plain is None:
+        return []
+    if interleave_within is not None:
+        other = _shortest(
+            region, start_local_m, end_local_m, spacing_m, side_headings_rad, cover, True
+        )
+        if other is not None and other[0] <= (1.0 + interleave_within) * plain[0]:
+            return other[1]
+    return plain[1]
+
+
+def _shortest(
+    region: Polygon,
+    start_local_m: FloatArray,
+    end_local_m: FloatArray,
+    spacing_m: float,
+    side_headings_rad: Sequence[float],
+    cover: tuple[WorkArea, float, float] | None,
+    interleave: bool = False,
+) -> tuple[float, list[FloatArray]] | None:
+    """:func:`shortest_sweep`'s (trip length m, points) for one line order, or None."""
     headings = {math.radians(deg) for deg in range(180)}
     headings.update(h % math.pi for h in side_headings_rad)
     candidates: list[tuple[float, list[FloatArray]]] = []
@@ -124,7 +147,7 @@ def shortest_sweep(
         assert best is not None
         candidates.append(best)
     if not candidates:
-        return []
+        return None
     # The first of the shortest (within 1e-9 m), in heading order.
     shortest = min(c[0] for c in candidates)
     ranked = sorted(
@@ -136,19 +159,19 @@ def shortest_sweep(
         ),
     )
     if cover is None:
-        return list(candidates[ranked[0]][1])
+        return candidates[ranked[0]]
     area, radius, share_needed = cover
     # No better than lines over the whole region can do (a clearance wider than r).
     reach = region.buffer(radius, quad_segs=4).intersection(area.polygon).area / area.area_m2
     share_needed = min(share_needed, reach - 0.01)
-    best_cover = (-1.0, candidates[ranked[0]][1])
+    best_cover = (-1.0, candidates[ranked[0]])
     for k in ranked:
         share = area.path_coverage(np.asarray(candidates[k][1]), radius, quad_segs=4)
         if share >= share_needed:
-            return list(candidates[k][1])
+            return candidates[k]
         if share > best_cover[0]:
-            best_cover = (share, candidates[k][1])
-    return list(best_cover[1])
+            best_cover = (share, candidates[k])
+    return best_cover[1]
 
 
 def side_headings_rad(params: Params) -> list[float]:

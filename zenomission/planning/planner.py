@@ -49,6 +49,9 @@ from zenomission.route import Router, into
 EXPLORATIONS = ("transects", "clessidra-rombo")
 #: What the exploration missed is swept only if it is at least this share of the area.
 SWEEP_MIN_FRACTION = 0.02
+#: The online lawnmower flies every other line first (a patch is met in about half the
+#: time) when that trip is at most this much longer than the plain lawnmower's.
+INTERLEAVE_WITHIN = 0.06
 #: The online lawnmower's lines come within r of this share of the area (the vehicle's
 #: true path, which rounds the corners, a little less: the bench asks for 95 %).
 EXPLORE_COVERAGE = 0.97
@@ -644,6 +647,7 @@ class Planner:
                     2 * self.params.radius_m,
                     sides,
                     cover=(self.area, self.params.radius_m, EXPLORE_COVERAGE),
+                    interleave_within=INTERLEAVE_WITHIN,
                 )
                 return [(float(p[0]), float(p[1])) for p in pts]
 
