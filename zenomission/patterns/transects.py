@@ -9,12 +9,12 @@ So the pattern starts at the end nearest the launch point and ends at the recove
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Sequence
 
 import numpy as np
-from shapely.geometry import LineString, Polygon
+import shapely
+from shapely.geometry import Polygon
 
 from zenomission.area import LatLon, WorkArea
 from zenomission.errors import PlanningError
@@ -42,10 +42,10 @@ def sweep_lines(region: Polygon, heading_rad: float, spacing_m: float) -> list[F
     first = lo + (width - (count - 1) * spacing_m) / 2
     reach = float(along.max() - along.min()) + 10.0
     base = float(along.min()) - 5.0
+    o = first + spacing_m * np.arange(count)
+    ends = np.stack([nrm * o[:, None] + d * base, nrm * o[:, None] + d * (base + reach)], axis=1)
     lines = []
-    for k in range(count):
-        o = first + k * spacing_m
-        seg = LineString([nrm * o + d * base, nrm * o + d * (base + reach)]).intersection(region)
+    for seg in shapely.intersection(shapely.linestrings(ends), region):
         if seg.is_empty or seg.length < 1e-6:
             continue
         coords = np.asarray(
@@ -76,7 +76,7 @@ def interleaved(lines: list[FloatArray]) -> list[FloatArray]:
 
 
 def _path_length(pts: list[FloatArray]) -> float:
-    return float(sum(np.hypot(*(b - a)) for a, b in itertools.pairwise(pts)))
+    return float(np.hypot(*np.diff(np.asarray(pts), axis=0).T).sum()) if len(pts) > 1 else 0.0
 
 
 #: ``plan --pattern transects``: its lines must come within r of this share of the work
@@ -101,13 +101,14 @@ def shortest_sweep(
     askew and leave its ends unseen). With ``interleave_within`` (a fraction) the lines
     are flown :func:`interleaved` if that trip is at most that much longer. Empty if no
     line fits."""
-    plain = _shortest(region, start_local_m, end_local_m, spacing_m, side_headings_rad, cover)
+    headings = {math.radians(deg) for deg in range(180)}
+    headings.update(h % math.pi for h in side_headings_rad)
+    lines = [sweep_lines(region, h, spacing_m) for h in sorted(headings)]
+    plain = _shortest(region, start_local_m, end_local_m, lines, cover)
     if plain is None:
         return []
     if interleave_within is not None:
-        other = _shortest(
-            region, start_local_m, end_local_m, spacing_m, side_headings_rad, cover, True
-        )
+        other = _shortest(region, start_local_m, end_local_m, lines, cover, True)
         if other is not None and other[0] <= (1.0 + interleave_within) * plain[0]:
             return other[1]
     return plain[1]
@@ -117,17 +118,13 @@ def _shortest(
     region: Polygon,
     start_local_m: FloatArray,
     end_local_m: FloatArray,
-    spacing_m: float,
-    side_headings_rad: Sequence[float],
+    lines_by_heading: list[list[FloatArray]],
     cover: tuple[WorkArea, float, float] | None,
     interleave: bool = False,
 ) -> tuple[float, list[FloatArray]] | None:
     """:func:`shortest_sweep`'s (trip length m, points) for one line order, or None."""
-    headings = {math.radians(deg) for deg in range(180)}
-    headings.update(h % math.pi for h in side_headings_rad)
     candidates: list[tuple[float, list[FloatArray]]] = []
-    for h in sorted(headings):
-        lines = sweep_lines(region, h, spacing_m)
+    for lines in lines_by_heading:
         if not lines:
             continue
         best: tuple[float, list[FloatArray]] | None = None
