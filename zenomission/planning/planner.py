@@ -350,36 +350,18 @@ class Planner:
         UNKNOWN_CURRENT_RATIO x the speed: a lawnmower's first line runs along the border,
         and a current across it would set the vehicle out before it is measured."""
         pts = [(float(p[0]), float(p[1])) for p in points_local_m]
-        if self.nav is None or self.nav.state not in ZENO_STATES or len(pts) < 2:
+        if self.nav is None or self.nav.state not in ZENO_STATES:
             return pts
         step = max(MIN_LEG_M, CURVE_DEVIATION_M / (CURVE_FACTOR * UNKNOWN_CURRENT_RATIO))
         reach = 1.5 * CURRENT_TRUST_S * self.params.speed_mps
-        out, flown = [pts[0]], math.dist(self.pos_local, pts[0])
-        for a, b in itertools.pairwise(pts):
-            leg = math.dist(a, b)
-            n = math.ceil(leg / step) if flown < reach else 1
-            out += [
-                (a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n)
-                for k in range(1, n + 1)
-            ]
-            flown += leg
-        return out
+        return _cut_legs(pts, step, reach - math.dist(self.pos_local, pts[0]) if pts else 0.0)
 
     def densify(self, points_local_m: Sequence[tuple[float, float]]) -> list[tuple[float, float]]:
         """The points with legs cut to :meth:`leg_step_m` against the current (as they are
         without one)."""
         pts = [(float(p[0]), float(p[1])) for p in points_local_m]
         step = self.leg_step_m()
-        if step is None or len(pts) < 2:
-            return pts
-        out = [pts[0]]
-        for a, b in itertools.pairwise(pts):
-            n = math.ceil(math.dist(a, b) / step)
-            out += [
-                (a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n)
-                for k in range(1, n + 1)
-            ]
-        return out
+        return pts if step is None else _cut_legs(pts, step)
 
     def _check_current(self) -> None:
         """Exploring, re-send the rest of the exploration with legs cut for the current when
@@ -1120,3 +1102,21 @@ class Planner:
         if math.dist(pts[-1], hold_pt) > 0.01:
             pts.append(hold_pt)
         return pts
+
+
+def _cut_legs(
+    points_local_m: list[tuple[float, float]], step_m: float, reach_m: float = math.inf
+) -> list[tuple[float, float]]:
+    """The points with every leg that starts within ``reach_m`` (m, along the path) of the
+    first point cut into equal legs of at most ``step_m`` (m)."""
+    if len(points_local_m) < 2:
+        return list(points_local_m)
+    out, flown = [points_local_m[0]], 0.0
+    for a, b in itertools.pairwise(points_local_m):
+        leg = math.dist(a, b)
+        n = math.ceil(leg / step_m) if flown < reach_m else 1
+        out += [
+            (a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n) for k in range(1, n + 1)
+        ]
+        flown += leg
+    return out
