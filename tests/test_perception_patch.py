@@ -70,6 +70,18 @@ def test_a_loop_outside_the_level_gives_the_level(sx: float, sy: float) -> None:
     assert est.max_reading_pct == pytest.approx(r[:, 3].max())
 
 
+@pytest.mark.parametrize(("sx", "sy"), [(8.0, 8.0), (14.0, 5.0)])
+def test_a_steady_track_that_barely_weaves_still_gives_the_level(sx: float, sy: float) -> None:
+    """A tracker holding a straight level weaves by a centimetre: those windows still tell
+    the gradient (on the elongated patch the bends' alone gave a third of the sides')."""
+    r = track_round(sx, sy, 51.0, 0.01, (0.0, 0.0))
+    est = estimate_patch(r, LEVEL, Polygon(r[:, 1:3]), AREA, completed=True)
+    assert est is not None
+    true = truth(sx, sy)
+    assert abs(est.region_m.area / true.area - 1.0) <= 0.15
+    assert iou(est.region_m, true) >= 0.85
+
+
 def test_a_drifting_patch_is_brought_back_to_mid_loop_and_its_drift_measured() -> None:
     r = track_round(8.0, 8.0, 51.0, 0.4, (0.03, -0.02))
     est = estimate_patch(r, LEVEL, Polygon(r[:, 1:3]), AREA, completed=True)
@@ -95,6 +107,29 @@ def test_an_arc_from_border_to_border_is_closed_by_the_border() -> None:
     assert est is not None
     true = truth(8.0, 8.0).intersection(area)
     assert iou(est.region_m, true) >= 0.85
+
+
+def test_an_arc_begun_midway_and_turned_back_at_the_border_is_no_loop() -> None:
+    """As the robust tracker flies a patch at the border: from where it met the level to the
+    border, back along its track, on round to the border's other side. Completed, but no
+    loop: the region is closed by the border, not by the chord from the far end back to
+    where it began (which cut off half of a bench border patch)."""
+    r = track_round(8.0, 8.0, 51.0, 0.4, (0.0, 0.0))
+    area = box(0, 0, 50, 100)
+    inside = r[r[:, 1] < 49.0]
+    # The loop runs round counter-clockwise from the east: its part inside the area goes
+    # from the top touch round the west to the bottom touch. Begin at the west.
+    mid = int(np.argmin(inside[:, 1]))
+    to_top = inside[mid::-1].copy()  # from the west back up to the top touch
+    onward = inside[1:].copy()  # down from the top touch past the west to the bottom touch
+    track = np.vstack([inside[mid : mid + 1], to_top[1:], onward])
+    track[:, 0] = 0.1 * np.arange(len(track))
+    hint = Polygon(inside[:, 1:3]).intersection(area)
+    est = estimate_patch(track, LEVEL, hint, area, completed=True, closed=False)
+    assert est is not None and est.completed
+    true = truth(8.0, 8.0).intersection(area)
+    assert iou(est.region_m, true) >= 0.85
+    assert abs(est.region_m.area / true.area - 1.0) <= 0.15
 
 
 def test_too_few_readings_give_no_estimate() -> None:

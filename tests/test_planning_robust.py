@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from shapely.geometry import LineString, Point
 
 from zenomission.params import Params
+from zenomission.perception.patch import PatchEstimate
 from zenomission.planning.planner import Planner
 from zenomission.planning.robust import (
     RobustTracker,
@@ -217,3 +218,57 @@ def test_a_patch_has_moved_when_readings_rise_away_from_it(lake: Params) -> None
     for k in range(10):
         planner.recent.append((99.1 + 0.1 * k, 40.0, 40.0, 40.0))
     assert not planner.known_patch_moved()
+
+
+def _estimate(
+    centre: tuple[float, float], radius_m: float, completed: bool = True
+) -> PatchEstimate:
+    return PatchEstimate(Point(centre).buffer(radius_m), 0.0, 1.0, completed, 80.0, None, 8.0)
+
+
+def test_a_patch_gone_round_again_gives_one_estimate_not_two(lake: Params) -> None:
+    planner = _planner(lake, (40.0, 40.0))
+    first = _estimate((30.0, 40.0), 1.5)  # a loop "closed" round part of the patch
+    planner.keep_estimate(first)
+    # Another patch, well apart: a second estimate.
+    other = _estimate((80.0, 40.0), 5.0)
+    planner.keep_estimate(other)
+    assert planner.patch_estimates == [first, other]
+    # The first one gone round again, properly: it replaces the first estimate, even
+    # though the two do not overlap (within MOVED_DISTANCE_M of each other).
+    whole = _estimate((30.0, 48.0), 6.0)
+    assert "replacing patch 0" in planner.keep_estimate(whole)
+    assert planner.patch_estimates == [whole, other]
+    # An open arc of it does not replace a closed loop, nor does a loop round a corner of it.
+    assert "kept" in planner.keep_estimate(_estimate((30.0, 45.0), 5.0, completed=False))
+    assert "kept" in planner.keep_estimate(_estimate((30.0, 52.0), 2.0))
+    assert planner.patch_estimates == [whole, other]
+    # A patch that moved far: the planner knows it went round the same one again.
+    planner._going_round_again = True
+    moved = _estimate((30.0, 70.0), 6.0)
+    assert "replacing patch 0" in planner.keep_estimate(moved)
+    assert planner.patch_estimates == [moved, other]
+
+
+def test_turning_on_the_spot_with_a_noisy_position_closes_no_loop(lake: Params) -> None:
+    # Fixes 0.4 m noisy while the vehicle turns a full circle where it stands: the steps
+    # between fixes add up to metres, the distance travelled does not.
+    from zenomission.nav import NavStatus
+    from zenomission.planning.planner import Finished
+
+    planner = _planner(lake, (40.0, 40.0))
+    tracker = planner.tracker
+    assert isinstance(tracker, RobustTracker)
+    tracker.start, tracker.start_t = (40.0, 40.0), 100.0
+    tracker._replace_due = lambda planner, law: False  # type: ignore[method-assign]  # the loop only
+    level = tracker._level(planner)
+    rng = np.random.default_rng(3)
+    for k in range(160):  # 80 s, two full turns
+        t = 100.0 + 0.5 * k
+        planner.t_s = t
+        yaw = math.radians(9.0 * k)
+        planner.nav = NavStatus(t, 0.0, 0.0, 0.0, yaw, 0.02, "RUNNING", 0)
+        planner.pos_local = (40.0 + rng.normal(0, 0.4), 40.0 + rng.normal(0, 0.4))
+        planner.recent.append((t, level, *planner.pos_local))
+        step = tracker.update(planner)
+        assert not (isinstance(step, Finished) and step.completed), f"closed at {t} s"

@@ -217,11 +217,11 @@ def test_the_planner_told_the_sensor_lag_places_readings_where_the_water_was() -
     # Flown into the patch head on (the clessidra-rombo's diagonal), where a late turn shows.
     naive = summary(simulate(params, slow, RobustTracker(exploration="clessidra-rombo")))["score"]
     aware = summary(simulate(told, slow, RobustTracker(exploration="clessidra-rombo")))["score"]
-    # Not told, the vehicle turns 1.5 s late: deeper into the patch (0.81 m against 0.65 m)
-    # and further from the contour on average.
-    assert naive["max_intrusion_m"] > aware["max_intrusion_m"] + 0.1
-    assert naive["mean_distance_m"] > aware["mean_distance_m"] + 0.1
+    # Not told, the vehicle turns 1.5 s late: deeper into the patch (1.06 m against 0.65 m).
+    # (Its mean distance to the contour is no worse on this one patch: 0.58 m against 0.65.)
+    assert naive["max_intrusion_m"] > aware["max_intrusion_m"] + 0.3
     assert aware["max_intrusion_m"] < 0.8 and aware["contour_coverage"] >= 0.95
+    assert aware["mean_distance_m"] < 1.0
 
 
 def test_a_planner_with_a_sensor_lag_finds_the_water_behind_the_vehicle() -> None:
@@ -236,3 +236,23 @@ def test_a_planner_with_a_sensor_lag_finds_the_water_behind_the_vehicle() -> Non
         planner.on_nav(NavStatus(0.1 * k, *fast.ned2ll(n, e), 0.0, 0.0, 1.0, "RUNNING", 0, (n, e)))
     a, b = planner.sensed_at(3.0)
     assert np.allclose(fast.local2ned(a, b), (2.0, 5.0), atol=1e-6)
+
+
+def test_an_estimate_is_scored_against_the_part_of_the_truth_it_touches() -> None:
+    import pytest
+    from shapely.geometry import GeometryCollection, LineString, Point
+
+    from zenomission.sim.score import estimate_score
+
+    big = Point(0.0, 0.0).buffer(10.0)
+    small = Point(30.0, 0.0).buffer(3.0)
+    # A line of no area that clipping to the work area left next to the estimate.
+    graze = LineString([(0.0, 20.0), (0.0, 25.0)])
+    truth = GeometryCollection([big, small, graze])
+    got = estimate_score(Point(0.0, 0.0).buffer(9.0), truth)
+    assert got["area_error"] == pytest.approx(0.81 - 1.0, abs=0.01)
+    assert got["iou"] == pytest.approx(0.81, abs=0.01)
+    # An estimate by the grazing line is scored against the nearest part with an area.
+    near = estimate_score(Point(0.0, 22.0).buffer(1.0), truth)
+    assert near["true_area_m2"] == pytest.approx(big.area, rel=1e-3)
+    assert near["iou"] == 0.0

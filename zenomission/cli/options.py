@@ -205,8 +205,10 @@ def end_run(
     force: bool,
     extra: str = "",
     patches_file: str | None = None,
+    doc: dict[str, Any] | None = None,
 ) -> None:
-    """Close an online run's log (``simulate``, ``fly``, ``ros``), write its summary and
+    """Close an online run's log (``simulate``, ``fly``, ``ros``), write its summary (``doc``
+    when the caller has already made it) and
     its patches, say how it ended, and exit: 0 only for a mission flown to its end; 1 if it
     was cut short (time limit, a vehicle that refused, a pilot who took over); 130 on
     Ctrl-C, 143 on SIGTERM (the vehicle was held)."""
@@ -218,7 +220,8 @@ def end_run(
 
     log_path = writer.close(result)
     if summary_file:
-        write_atomic(summary_file, json.dumps(summary(result), indent=2) + "\n", force=force)
+        doc = summary(result) if doc is None else doc
+        write_atomic(summary_file, json.dumps(doc, indent=2) + "\n", force=force)
     if patches_file and result.planner is not None:
         found = result.planner.patch_estimates
         write_atomic(patches_file, patches.render(result.params.area, found), force=force)

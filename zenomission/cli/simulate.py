@@ -223,4 +223,5 @@ def command(
         force,
         "".join(f", {p}" for p in (plot_file,) if p),
         patches_file,
+        doc=doc,
     )

@@ -35,16 +35,24 @@ from zenomission.geo import FloatArray
 SMOOTH_M = 1.0
 #: Positions are averaged over this (s) each side before anything else.
 POSITION_HALF_S = 0.5
+#: ... and this much longer (s) per metre of noise on the fixes (standard deviation): 2 s
+#: for the 0.43 m of a bench navigation family, whose estimates were 10 % small at 0.5 s.
+NOISY_FIX_HALF_S_PER_M = 3.5
 #: Half-width (m of path) of the moving mean that gives the track's mean line.
 WINDOW_M = 5.0
 #: The gradient is fitted in windows this long (m of path) each side, every FIT_EVERY_M.
 FIT_HALF_M = 3.0
 FIT_EVERY_M = 1.0
 #: A window whose weave (RMS across the track's bend, m) is below this cannot tell the
-#: gradient.
-MIN_WEAVE_M = 0.02
+#: gradient. A tracker holding a straight level weaves by millimetres, and those windows
+#: still tell it: at 0.02 m only the bends were left, and on an elongated patch their
+#: gradient (a third of the sides') shifted the sides 1 m too far in.
+MIN_WEAVE_M = 0.002
 #: The gradient is taken at least this (percent per m): a shift of at most level / it.
 MIN_GRADIENT_PCT_M = 2.0
+#: Each window's gradient is kept within this factor of their median (wider lets the
+#: bends' poor fits through: fewer estimates within 15 % of the area on the bench).
+GRADIENT_SPREAD = 2.0
 #: No point moves further than this (m).
 MAX_SHIFT_M = 4.0
 #: The readings' rate (for a lagging sensor) is fitted over this long (s) each side.
@@ -78,7 +86,9 @@ def _moving_mean(s_m: FloatArray, values: FloatArray, half_m: float) -> FloatArr
     return out
 
 
-def level_contour(readings: FloatArray, level_pct: float, inside: BaseGeometry) -> Contour | None:
+def level_contour(
+    readings: FloatArray, level_pct: float, inside: BaseGeometry, fix_noise_m: float = 0.0
+) -> Contour | None:
     """The ``level_pct`` contour next to a track (see the module docstring).
 
     ``readings`` is (N, 4): t (s), a, b (Local m, where the water was sensed), c (percent),
@@ -90,8 +100,10 @@ def level_contour(readings: FloatArray, level_pct: float, inside: BaseGeometry) 
     if len(r) < 10:
         return None
     # Noise on the fixes would lengthen the path (and so every window along it) and flatten
-    # the fitted gradient: the positions are first averaged over POSITION_HALF_S.
-    pts = _moving_mean(r[:, 0], r[:, 1:3], POSITION_HALF_S)
+    # the fitted gradient: the positions are first averaged over POSITION_HALF_S, longer
+    # for noisy fixes (what is left of their noise after the planner's filter is slow).
+    half_s = POSITION_HALF_S + NOISY_FIX_HALF_S_PER_M * fix_noise_m
+    pts = _moving_mean(r[:, 0], r[:, 1:3], half_s)
     step = np.hypot(*np.diff(pts, axis=0).T)
     keep = np.concatenate([[True], step > 1e-3])  # standing still adds nothing
     r, pts = r[keep], pts[keep]
@@ -145,7 +157,9 @@ def _cross_gradient(
     median = float(np.median(g[ok])) if ok.any() else MIN_GRADIENT_PCT_M
     if ok.sum() >= 2:  # a window that cannot tell takes its neighbours' along the path
         g = np.interp(centres, centres[ok], g[ok])
-    g = np.clip(np.where(np.isfinite(g), g, median), median / 2, median * 2)
+    g = np.clip(
+        np.where(np.isfinite(g), g, median), median / GRADIENT_SPREAD, median * GRADIENT_SPREAD
+    )
     nearest = np.clip(np.round((s_m - centres[0]) / FIT_EVERY_M).astype(int), 0, len(g) - 1)
     out: FloatArray = g[nearest]
     return out, median
@@ -329,29 +343,35 @@ def estimate_patch(
     area_polygon: BaseGeometry,
     completed: bool,
     lag_s: float = 0.0,
+    fix_noise_m: float = 0.0,
+    closed: bool | None = None,
 ) -> PatchEstimate | None:
     """The patch a track went round (see the module docstring): ``readings`` (N, 4) t s,
     a, b Local m (where the vehicle was), c percent, in time order, from a sensor that lags
-    ``lag_s`` (s); ``hint`` the tracker's own estimate (the region its track encloses);
-    None when the readings are too few to say."""
+    ``lag_s`` (s), with positions from fixes ``fix_noise_m`` noisy (m, standard deviation);
+    ``hint`` the tracker's own estimate (the region its track encloses); ``closed`` whether
+    the track closed a loop (default: ``completed``; a patch at the border is gone round
+    from border to border, completed but not closed). None when the readings are too few
+    to say."""
     r = np.asarray(readings, dtype=float)
     if len(r) == 0:
         return None
     peak = float(r[:, 3].max())
     r = unlagged(r, lag_s)
-    contour = level_contour(r, level_pct, hint)
+    contour = level_contour(r, level_pct, hint, fix_noise_m)
     if contour is None:
         return None
     pts, t = contour.points_m, contour.t_s
     drift: tuple[float, float] | None = None
-    if completed:
+    closed = completed if closed is None else closed
+    if closed:
         fit = fit_drift(pts, t)
         if fit is not None and drift_applies(fit[0], fit[1], fit[2], float(t[-1] - t[0])):
             v = fit[0]
             drift = (float(v[0]), float(v[1]))
             pts = pts - np.outer(t - 0.5 * (t[0] + t[-1]), v)
     loop = contour_region(pts)
-    if completed and loop.area >= LOOP_AREA_FRACTION * hint.area:
+    if closed and loop.area >= LOOP_AREA_FRACTION * hint.area:
         region = loop
     elif max(area_polygon.exterior.distance(Point(q)) for q in (pts[0], pts[-1])) > BORDER_M:
         return None  # neither a loop nor an arc the border closes: too little was gone round

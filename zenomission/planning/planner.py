@@ -123,10 +123,13 @@ class Fly:
 
 @dataclass(frozen=True)
 class Finished:
-    """The circumnavigation is over (``completed`` says whether it closed the loop)."""
+    """The circumnavigation is over: ``completed`` says whether it went all the way round
+    (``arc``: the part of a patch at the border that the area lets it reach, from border
+    to border, rather than a closed loop)."""
 
     completed: bool
     note: str = ""
+    arc: bool = False
 
 
 @dataclass(frozen=True)
@@ -260,6 +263,8 @@ class Planner:
         self.patches: BaseGeometry = Polygon()
         #: Every patch gone round, as estimated from its readings: the run's deliverable.
         self.patch_estimates: list[PatchEstimate] = []
+        #: The patch being gone round is one gone round before, moved (or larger).
+        self._going_round_again = False
         #: (t s, a m, b m, c percent) of the readings going round the patch being tracked.
         self.patch_readings: list[tuple[float, float, float, float]] = []
         #: The last readings: (t s, c percent, a m, b m), newest last.
@@ -557,6 +562,7 @@ class Planner:
             leg = self.tracker.detect(self)
             if leg is not None:
                 self.wary = False
+                self._going_round_again = moved
                 if moved:
                     self.revisits += 1
                     self.event("a patch gone round has moved (or was larger): going round again")
@@ -751,7 +757,7 @@ class Planner:
                 + ("completed" if step.completed else "ended")
                 + (f": {step.note}" if step.note else "")
             )
-            self.estimate_patch(step.completed)
+            self.estimate_patch(step.completed, step.arc)
             self.remember_patch()
             if self.tracker.resume_after and self.remaining_exploration():
                 self.event("resuming exploration for further patches")
@@ -1007,9 +1013,10 @@ class Planner:
                 [self.known_patches, unary_union([core, halo]).buffer(KNOWN_PATCH_GROWTH_M)]
             )
 
-    def estimate_patch(self, completed: bool) -> None:
-        """Estimate the patch just gone round from its readings (see
-        :mod:`zenomission.perception.patch`), keep it, and start afresh for the next."""
+    def estimate_patch(self, completed: bool, arc: bool = False) -> None:
+        """Estimate the patch just gone round (all the way: ``completed``; from border to
+        border: ``arc``) from its readings (see :mod:`zenomission.perception.patch`), keep
+        it, and start afresh for the next."""
         found = estimate_patch(
             np.asarray(self.patch_readings, dtype=float).reshape(-1, 4),
             100.0 * self.params.soglia,
@@ -1017,6 +1024,8 @@ class Planner:
             self.area.polygon,
             completed,
             self.params.sensor_lag_s,
+            self.position_filter.noise_std_m,
+            closed=completed and not arc,
         )
         # Where the vehicle went round it (Local m): what a patch with no estimate is
         # remembered as (see remember_patch).
@@ -1025,11 +1034,45 @@ class Planner:
         ).convex_hull.intersection(self.area.polygon)
         self.patch_readings.clear()
         if found is not None and not found.region_m.is_empty:
+            self.event(self.keep_estimate(found))
+        self._going_round_again = False
+
+    def keep_estimate(self, found: PatchEstimate) -> str:
+        """Add ``found`` to :attr:`patch_estimates`, or let it replace the estimate of the
+        same patch gone round before (see :meth:`_same_patch`, :meth:`_better`); returns
+        the event to log."""
+        text = f"patch estimated: {found.region_m.area:.0f} m2" + (
+            ", drifting" if found.drift_local_mps else ""
+        )
+        k = self._same_patch(found)
+        if k is None:
             self.patch_estimates.append(found)
-            self.event(
-                f"patch estimated: {found.region_m.area:.0f} m2"
-                + (", drifting" if found.drift_local_mps else "")
-            )
+        elif self._better(found, self.patch_estimates[k]):
+            # Gone round again (it moved, or was larger): the newer estimate is the patch.
+            self.patch_estimates[k] = found
+            text += f", replacing patch {k}'s estimate (the same patch gone round again)"
+        else:
+            text += f"; patch {k}'s estimate kept (the same patch, better gone round then)"
+        return text
+
+    def _same_patch(self, found: PatchEstimate) -> int | None:
+        """The index of the earlier estimate that ``found`` is the same patch as, or None:
+        the nearest one when the planner went round again a patch that had moved (or was
+        larger), else one within MOVED_DISTANCE_M of it."""
+        if not self.patch_estimates:
+            return None
+        gaps = [est.region_m.distance(found.region_m) for est in self.patch_estimates]
+        k = int(np.argmin(gaps))
+        return k if self._going_round_again or gaps[k] <= MOVED_DISTANCE_M else None
+
+    @staticmethod
+    def _better(new: PatchEstimate, old: PatchEstimate) -> bool:
+        """Whether ``new`` replaces ``old`` (the same patch): a closed loop beats an open
+        one; otherwise the newer, unless it is under half the older's area (a loop
+        "closed" round part of it)."""
+        if new.completed != old.completed:
+            return new.completed
+        return new.region_m.area >= 0.5 * old.region_m.area
 
     def in_known_patch(self) -> bool:
         """True if the vehicle is within a patch already gone round (grown by a margin)."""

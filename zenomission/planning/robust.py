@@ -48,6 +48,9 @@ from zenomission.route import into
 
 #: Zeno's turning radius (m): 0.5 m/s at 20 deg/s. The law's gains were tuned on it.
 ZENO_TURN_RADIUS_M = 0.5 / math.radians(20.0)
+#: A loop round a patch is at least this long (m) per full turn: less is a vehicle turning
+#: on the spot (or nearly), not going round anything.
+LOOP_MIN_M = 10.0
 #: A squeeze whose waypoints (clamped into the clearance) lie all nearer than this (m) to
 #: the vehicle makes no progress: it is over.
 SQUEEZE_PROGRESS_M = 1.5
@@ -185,7 +188,7 @@ class RobustTracker:
     turned_rad: float = 0.0
     travelled_m: float = 0.0
     last_yaw: float | None = None
-    last_pos: tuple[float, float] | None = None
+    last_t: float | None = None
     next_eval_t: float = 0.0
     low_since: float | None = None
     border_hits: int = 0
@@ -232,7 +235,7 @@ class RobustTracker:
         self.turned_rad = 0.0
         self.travelled_m = 0.0
         self.last_yaw = None
-        self.last_pos = None
+        self.last_t = None
         self.low_since = None
         self.border_hits = 0
         self.border_at_index = 0
@@ -674,10 +677,13 @@ class RobustTracker:
         self.next_eval_t = planner.t_s + self.replan_s
         pos = planner.pos_local
         yaw = planner.yaw_local_rad
-        if self.last_yaw is not None and self.last_pos is not None:
+        if self.last_yaw is not None and self.last_t is not None and planner.nav is not None:
             self.turned_rad += (yaw - self.last_yaw + math.pi) % (2 * math.pi) - math.pi
-            self.travelled_m += math.dist(pos, self.last_pos)
-        self.last_yaw, self.last_pos = yaw, pos
+            # The reported speed, not the steps between fixes: with a noisy position those
+            # add up to metres while the vehicle turns on the spot (a loop "closed" round
+            # nothing).
+            self.travelled_m += planner.nav.speed_mps * (planner.t_s - self.last_t)
+        self.last_yaw, self.last_t = yaw, planner.t_s
         self.history.append(pos)
         c, _ = self._estimate(planner)
         level = self._level(planner)
@@ -701,7 +707,7 @@ class RobustTracker:
             if self._loop_closed(pos):
                 return Finished(True)
             self.loop.append((pos, self.turned_rad, self.travelled_m))
-            if abs(self.turned_rad) >= 3 * math.pi:
+            if abs(self.turned_rad) >= 3 * math.pi and self.travelled_m > 1.5 * LOOP_MIN_M:
                 return Finished(True, "closed by heading: the patch moved while going round")
             if planner.t_s - self.start_t > self.max_circumnavigation_s:
                 return Finished(False, f"gave up after {self.max_circumnavigation_s:.0f} s")
@@ -727,7 +733,7 @@ class RobustTracker:
         run = np.array([d for _, _, d in self.loop])
         near = np.hypot(pts[:, 0] - pos[0], pts[:, 1] - pos[1]) <= self.close_m
         full = np.abs(self.turned_rad - turned) >= math.radians(340)
-        far = self.travelled_m - run > 10.0
+        far = self.travelled_m - run > LOOP_MIN_M
         return bool(np.any(near & full & far))
 
     def patch_estimate(self, planner: Planner) -> BaseGeometry:
@@ -824,5 +830,6 @@ class RobustTracker:
             return Finished(
                 True,
                 "patch at the work-area border: the reachable arc was covered from border to border",
+                arc=True,
             )
         return self._leg(planner, "circumnavigate" if self.start is not None else "approach")

@@ -23,21 +23,33 @@ from shapely.geometry import LinearRing, Polygon
 from zenomission.geo import FastFrame, FloatArray
 from zenomission.sim.scenario import Scenario
 
+#: A polygon's edges for :func:`_signed_distance`: (north, east) of each edge's start (m),
+#: its vector to the next vertex (m), and its squared length (m2, at least 1e-12).
+Edges = tuple[tuple[float, float, float, float, float], ...]
 
-def _signed_distance(edges: tuple[FloatArray, FloatArray], n_m: float, e_m: float) -> float:
-    """Distance (m) from NED (n, e) to a polygon's boundary, negative inside (even-odd rule):
-    the scalar path, in numpy over the edges (shapely's per-point objects cost more)."""
-    a, d = edges
-    rel_n = n_m - a[:, 0]
-    rel_e = e_m - a[:, 1]
-    seg2 = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]
-    u = np.clip((rel_n * d[:, 0] + rel_e * d[:, 1]) / np.maximum(seg2, 1e-12), 0.0, 1.0)
-    dist = float(np.sqrt(np.min((rel_n - u * d[:, 0]) ** 2 + (rel_e - u * d[:, 1]) ** 2)))
-    # Edges crossing the line n = n_m to the east of the point.
-    crosses = (a[:, 0] > n_m) != (a[:, 0] + d[:, 0] > n_m)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        e_cross = a[:, 1] + (n_m - a[:, 0]) / d[:, 0] * d[:, 1]
-    inside = int(np.count_nonzero(crosses & (e_cross > e_m))) % 2 == 1
+
+def _signed_distance(edges: Edges, n_m: float, e_m: float) -> float:
+    """Distance (m) from NED (n, e) to a polygon's boundary, negative inside (even-odd rule).
+
+    The scalar path, run on every reading: plain floats over the edges, which for a
+    patch's tens of edges costs less than numpy's per-call overhead or shapely's per-point
+    objects."""
+    best = math.inf
+    inside = False
+    for a0, a1, d0, d1, seg2 in edges:
+        rel_n = n_m - a0
+        rel_e = e_m - a1
+        u = (rel_n * d0 + rel_e * d1) / seg2
+        u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
+        x = rel_n - u * d0
+        y = rel_e - u * d1
+        q = x * x + y * y
+        if q < best:
+            best = q
+        # Edges crossing the line n = n_m to the east of the point.
+        if (a0 > n_m) != (a0 + d0 > n_m) and a1 + (n_m - a0) / d0 * d1 > e_m:
+            inside = not inside
+    dist = math.sqrt(best)
     return -dist if inside else dist
 
 
@@ -132,12 +144,19 @@ class Field:
         return float(min(total, 100.0))
 
     @cached_property
-    def _edges(self) -> list[tuple[FloatArray, FloatArray]]:
-        """Each polygon's edges: start points (m, 2) and their vectors to the next vertex."""
+    def _edges(self) -> list[Edges]:
+        """Each polygon's edges, as :func:`_signed_distance` takes them."""
         out = []
         for poly, _, _, _ in self.polygons:
             xy = np.asarray(poly.exterior.coords, dtype=float)
-            out.append((xy[:-1], xy[1:] - xy[:-1]))
+            d = xy[1:] - xy[:-1]
+            seg2 = np.maximum(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1], 1e-12)
+            out.append(
+                tuple(
+                    (float(a[0]), float(a[1]), float(v[0]), float(v[1]), float(q))
+                    for a, v, q in zip(xy[:-1], d, seg2, strict=True)
+                )
+            )
         return out
 
     def value_track(self, n_m: ArrayLike, e_m: ArrayLike, t_s: ArrayLike) -> FloatArray:

@@ -69,6 +69,10 @@ def true_region_local(result: RunResult, level_pct: float, t_s: float) -> BaseGe
     return filled_region(xs, ys, z, level_pct).intersection(area.polygon)
 
 
+#: Parts of the true region smaller than this (m2) are no patch to score an estimate against.
+MIN_PART_M2 = 0.01
+
+
 def patch_scores(result: RunResult) -> list[dict[str, Any]]:
     """Each patch estimate against the true soglia region at the middle of its
     circumnavigation (the part of it that the estimate overlaps, or the nearest part):
@@ -80,28 +84,27 @@ def patch_scores(result: RunResult) -> list[dict[str, Any]]:
     out = []
     for est in result.planner.patch_estimates:
         truth = true_region_local(result, level, 0.5 * (est.t_start_s + est.t_end_s))
-        parts = [g for g in getattr(truth, "geoms", [truth]) if not g.is_empty]
-        if not parts:
-            out.append({"iou": 0.0, "hausdorff_m": None, "area_error": None})
-            continue
-        touching = [g for g in parts if g.intersects(est.region_m)]
-        mine = (
-            unary_union(touching)
-            if touching
-            else min(parts, key=lambda g: g.distance(est.region_m))
-        )
-        union = mine.union(est.region_m).area
-        out.append(
-            {
-                "iou": round(float(mine.intersection(est.region_m).area / union), 4)
-                if union > 0
-                else 0.0,
-                "hausdorff_m": round(float(shapely.hausdorff_distance(mine, est.region_m)), 3),
-                "area_error": round(float(est.region_m.area / mine.area - 1.0), 4),
-                "true_area_m2": round(float(mine.area), 1),
-            }
-        )
+        out.append(estimate_score(est.region_m, truth))
     return out
+
+
+def estimate_score(estimate: BaseGeometry, truth: BaseGeometry) -> dict[str, Any]:
+    """One patch estimate (Local m) against the true region: against the parts of it that
+    the estimate touches, or else the nearest part (IoU, Hausdorff m, area error)."""
+    # Pieces of no area that clipping to the work area leaves (lines, points, slivers)
+    # would make any estimate touching one look thousands of times too large.
+    parts = [g for g in getattr(truth, "geoms", [truth]) if g.area > MIN_PART_M2]
+    if not parts:
+        return {"iou": 0.0, "hausdorff_m": None, "area_error": None}
+    touching = [g for g in parts if g.intersects(estimate)]
+    mine = unary_union(touching) if touching else min(parts, key=lambda g: g.distance(estimate))
+    union = mine.union(estimate).area
+    return {
+        "iou": round(float(mine.intersection(estimate).area / union), 4) if union > 0 else 0.0,
+        "hausdorff_m": round(float(shapely.hausdorff_distance(mine, estimate)), 3),
+        "area_error": round(float(estimate.area / mine.area - 1.0), 4),
+        "true_area_m2": round(float(mine.area), 1),
+    }
 
 
 def path_en(result: RunResult) -> FloatArray:

@@ -169,6 +169,71 @@ class Vehicle:
         )
 
     # --- motion ---------------------------------------------------------------------
+    def fly_out(
+        self, dt_s: float, max_s: float, every: int = 0
+    ) -> tuple[float, list[tuple[float, float]]]:
+        """Advance in steps of ``dt_s`` (s) while RUNNING, for less than ``max_s`` (s of
+        steps added up); returns that time (s) and, with ``every``, the (north, east)
+        position (m) after every ``every``-th step.
+
+        What :meth:`advance` does step by step, float for float, in one loop of local
+        variables: the planner's model flights run it tens of thousands of steps at a time.
+        """
+        m = self.model
+        rmax, k_heading = self._rmax, m.k_heading
+        amax = m.max_accel_mps2 * dt_s
+        vstep = m.vertical_speed_mps * dt_s
+        accept2 = m.accept_radius_m * m.accept_radius_m
+        cn, ce = self.current_ne_mps
+        moving_water = bool(cn or ce)
+        pi, two_pi = math.pi, 2 * math.pi
+        atan2, cos, sin = math.atan2, math.cos, math.sin
+        n, e, yaw, speed, depth = self.n, self.e, self.yaw, self.speed, self.depth
+        mission, index = self.mission, self.index
+        track: list[tuple[float, float]] = []
+        t, steps = 0.0, 0
+        while self.state is State.RUNNING and index < len(mission) and t < max_s:
+            tn, te, wp = mission[index]
+            err = atan2(te - e, tn - n) - yaw
+            err = (err + pi) % two_pi - pi
+            turn = k_heading * err
+            turn = rmax if turn > rmax else (-rmax if turn < -rmax else turn)
+            c = cos(err)
+            target_speed = wp.speed_mps * c if c > 0 else 0.0
+            dz = wp.depth_m - depth
+            if dz:
+                depth += vstep if dz > vstep else (-vstep if dz < -vstep else dz)
+            dv = target_speed - speed
+            speed += amax if dv > amax else (-amax if dv < -amax else dv)
+            if turn:
+                yaw = (yaw + turn * dt_s + pi) % two_pi - pi
+            if speed:
+                n += speed * cos(yaw) * dt_s
+                e += speed * sin(yaw) * dt_s
+            if moving_water:
+                n += cn * dt_s
+                e += ce * dt_s
+            t += dt_s
+            steps += 1
+            dn, de = tn - n, te - e
+            if dn * dn + de * de <= accept2:
+                reached = index
+                index += 1
+                self.n, self.e, self.yaw, self.speed, self.depth = n, e, yaw, speed, depth
+                self.index = index
+                if self.on_reached:
+                    self.on_reached(reached)
+                if index >= len(mission):
+                    old, self.state = self.state, State.COMPLETED
+                    self.state_name = self.state.value
+                    if self.on_state:
+                        self.on_state(old, self.state)
+            if every and steps % every == 0:
+                track.append((n, e))
+        self.n, self.e, self.yaw, self.speed, self.depth = n, e, yaw, speed, depth
+        self.index = index
+        return t, track
+
     def advance(self, dt_s: float) -> None:
         """Integrate the motion over ``dt_s`` seconds (call with small steps, <= 0.1 s)."""
         m = self.model
