@@ -272,3 +272,38 @@ def test_turning_on_the_spot_with_a_noisy_position_closes_no_loop(lake: Params) 
         planner.recent.append((t, level, *planner.pos_local))
         step = tracker.update(planner)
         assert not (isinstance(step, Finished) and step.completed), f"closed at {t} s"
+
+
+def test_a_vehicle_that_reports_no_speed_still_closes_its_loop(lake: Params) -> None:
+    # Some vehicles send 0 for their speed: the distance comes from the filtered track.
+    from zenomission.nav import NavStatus
+    from zenomission.planning.planner import Finished
+
+    planner = _planner(lake, (40.0, 40.0))
+    tracker = planner.tracker
+    assert isinstance(tracker, RobustTracker)
+    tracker._replace_due = lambda planner, law: False  # type: ignore[method-assign]  # the loop only
+    level = tracker._level(planner)
+    centre_n, centre_e = planner.fast.local2ned(40.0, 40.0)
+    radius, speed = 6.0, 0.5
+    done = None
+    for k in range(1200):  # 120 s at 10 Hz: 1.6 turns
+        t = 100.0 + 0.1 * k
+        angle = speed * (t - 100.0) / radius
+        n, e = centre_n + radius * math.cos(angle), centre_e + radius * math.sin(angle)
+        yaw = angle + math.pi / 2
+        planner.on_nav(
+            NavStatus(t, *planner.fast.ned2ll(n, e), 0.0, yaw, 0.0, "RUNNING", 0, (n, e))
+        )
+        planner.t_s = t
+        planner.recent.append((t, level, *planner.pos_local))
+        if k == 10:
+            tracker.start, tracker.start_t = planner.pos_local, t
+        if k % 5 == 0 and tracker.start is not None:
+            step = tracker.update(planner)
+            if isinstance(step, Finished):
+                done = (t, step)
+                break
+    assert not planner.speed_reported
+    assert done is not None and done[1].completed
+    assert 2 * math.pi * radius / speed - 10 < done[0] - 100.0 < 2 * math.pi * radius / speed + 20

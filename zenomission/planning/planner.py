@@ -246,6 +246,8 @@ class Planner:
         self._legs_cut_for_mps = 0.0
         self._course_rad: float | None = None
         self.last_nav_t: float | None = None
+        #: Whether the vehicle has ever reported a speed (some report none: 0 always).
+        self.speed_reported = False
         self.silent = False
         self.exploration: tuple[Waypoint, ...] = ()
         #: The exploration waypoint to resume from (see remaining_exploration).
@@ -292,6 +294,14 @@ class Planner:
     def event(self, text: str) -> None:
         """Log an event at the current time."""
         self._log(self.t_s, text)
+
+    @property
+    def speed_mps(self) -> float:
+        """The vehicle's speed over ground (m/s): as it reports it, or from the filtered track
+        for a vehicle that reports none."""
+        if self.nav is not None and self.speed_reported:
+            return self.nav.speed_mps
+        return math.hypot(*self.position_filter.velocity_ne_mps)
 
     @property
     def yaw_local_rad(self) -> float:
@@ -504,6 +514,8 @@ class Planner:
             )
         if self.params.sensor_lag_s > 0:
             self._track.append((nav.t_s, *self.pos_local))
+        if nav.speed_mps > 0:
+            self.speed_reported = True
         if nav.course_rad is not None and nav.speed_mps > 0.1:
             self._course_rad = nav.course_rad
         self.last_nav_t = nav.t_s

@@ -677,12 +677,11 @@ class RobustTracker:
         self.next_eval_t = planner.t_s + self.replan_s
         pos = planner.pos_local
         yaw = planner.yaw_local_rad
-        if self.last_yaw is not None and self.last_t is not None and planner.nav is not None:
+        if self.last_yaw is not None and self.last_t is not None:
             self.turned_rad += (yaw - self.last_yaw + math.pi) % (2 * math.pi) - math.pi
-            # The reported speed, not the steps between fixes: with a noisy position those
-            # add up to metres while the vehicle turns on the spot (a loop "closed" round
-            # nothing).
-            self.travelled_m += planner.nav.speed_mps * (planner.t_s - self.last_t)
+            # The speed, not the steps between fixes: with a noisy position those add up
+            # to metres while the vehicle turns on the spot (a loop "closed" round nothing).
+            self.travelled_m += planner.speed_mps * (planner.t_s - self.last_t)
         self.last_yaw, self.last_t = yaw, planner.t_s
         self.history.append(pos)
         c, _ = self._estimate(planner)
