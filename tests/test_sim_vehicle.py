@@ -6,11 +6,9 @@ import itertools
 import math
 
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from zenomission.mission import Waypoint
-from zenomission.sim.vehicle import TRANSITIONS, CommandRefused, State, Vehicle, VehicleModel
+from zenomission.sim.vehicle import TRANSITIONS, CommandRefused, State, Vehicle
 
 
 def _flat(lat: float, lon: float) -> tuple[float, float]:
@@ -109,52 +107,3 @@ def test_paused_holds_and_resumes() -> None:
     index = v.index
     v.start()
     assert v.state is State.RUNNING and v.index == index
-
-
-@given(
-    points=st.lists(
-        st.tuples(st.floats(-40, 40), st.floats(-40, 40), st.floats(0.2, 1.5), st.floats(0, 3)),
-        min_size=1,
-        max_size=6,
-    ),
-    yaw=st.floats(-math.pi, math.pi),
-    current=st.tuples(st.floats(-0.2, 0.2), st.floats(-0.2, 0.2)),
-    model=st.sampled_from(
-        [VehicleModel(), VehicleModel(max_turn_rate_dps=60.0, max_accel_mps2=1.0)]
-    ),
-)
-@settings(max_examples=60, deadline=None)
-def test_a_model_flight_in_one_loop_is_the_step_by_step_flight_float_for_float(
-    points: list[tuple[float, float, float, float]],
-    yaw: float,
-    current: tuple[float, float],
-    model: VehicleModel,
-) -> None:
-    def launched() -> tuple[Vehicle, list[int]]:
-        v = Vehicle(_flat, 1.0, -2.0, yaw_rad=yaw, model=model)
-        v.current_ne_mps = current
-        reached: list[int] = []
-        v.on_reached = reached.append
-        v.mission = [(n, e, Waypoint(0.0, 0.0, depth_m=d, speed_mps=s)) for n, e, s, d in points]
-        v.state = State.RUNNING
-        return v, reached
-
-    stepped, reached_a = launched()
-    t, track, steps = 0.0, [], 0
-    while stepped.state is State.RUNNING and t < 600.0:
-        stepped.advance(0.1)
-        t += 0.1
-        steps += 1
-        if steps % 3 == 0:
-            track.append((stepped.n, stepped.e))
-    looped, reached_b = launched()
-    t_b, track_b = looped.fly_out(0.1, 600.0, every=3)
-    assert (t_b, track_b, reached_b) == (t, track, reached_a)
-    assert (looped.n, looped.e, looped.yaw, looped.speed, looped.depth) == (
-        stepped.n,
-        stepped.e,
-        stepped.yaw,
-        stepped.speed,
-        stepped.depth,
-    )
-    assert (looped.index, looped.state) == (stepped.index, stepped.state)

@@ -32,7 +32,10 @@ def estimate_duration_s(
     vehicle.yaw = math.atan2(e1, n1) if (n1 or e1) else 0.0
     vehicle.upload(mission.waypoints)
     vehicle.start()
-    t, _ = vehicle.fly_out(STEP_S, max_s)
+    t = 0.0
+    while vehicle.state is State.RUNNING and t < max_s:
+        vehicle.advance(STEP_S)
+        t += STEP_S
     return t
 
 
@@ -81,7 +84,13 @@ def excursion_m(
         for (a, b), v in zip(points_local_m, speeds, strict=True)
     ]
     vehicle.state = State.RUNNING
-    _, track = vehicle.fly_out(STEP_S, max_s, every=2)  # every 0.2 s: an excursion lasts seconds
+    track: list[tuple[float, float]] = []
+    steps = 0
+    while vehicle.state is State.RUNNING and steps * STEP_S < max_s:
+        vehicle.advance(STEP_S)
+        steps += 1
+        if steps % 2 == 0:  # every 0.2 s: an excursion lasts seconds
+            track.append((vehicle.n, vehicle.e))
     if not track:
         return 0.0
     xy = np.asarray(track)
