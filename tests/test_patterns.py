@@ -121,6 +121,21 @@ def test_transects_default_spacing_is_2r(lake: Params) -> None:
     assert a == b
 
 
+def test_shortest_sweep_remembered_but_not_shared(lake: Params) -> None:
+    """The sweep search is remembered (same inputs, same points), and the points a caller
+    gets are its own: changing them does not change what the next caller gets."""
+    from zenomission.patterns.transects import shortest_sweep, side_headings_rad
+
+    region = lake.area.inner(lake.clearance_m)
+    v = lake.area.vertices_local_m
+    first = shortest_sweep(region, v[0], v[2], 6.0, side_headings_rad(lake))
+    expected = [p.copy() for p in first]
+    first[0][:] = 1e6
+    again = shortest_sweep(region, v[0], v[2], 6.0, side_headings_rad(lake))
+    assert all(np.array_equal(a, b) for a, b in zip(again, expected, strict=True))
+    assert all(a.flags.writeable for a in again)
+
+
 def test_transects_refuse_bad_spacing(lake: Params) -> None:
     with pytest.raises(PlanningError):
         plan_exploration("transects", lake, lake.vertices_ll_deg[0], spacing_m=0)

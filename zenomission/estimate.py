@@ -6,6 +6,7 @@ spot at 20 deg/s and accelerates at 0.25 m/s2 takes noticeably longer at every c
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 
@@ -70,6 +71,33 @@ def excursion_m(
     excursion)."""
     if not len(points_local_m):
         return 0.0
+    return _excursion_m(
+        tuple((float(a), float(b)) for a, b in points_local_m),
+        (float(start_local_m[0]), float(start_local_m[1])),
+        float(yaw_local_rad),
+        area,
+        float(speed_mps) if isinstance(speed_mps, int | float) else tuple(map(float, speed_mps)),
+        model,
+        float(max_s),
+        (float(current_mps[0]), float(current_mps[1])),
+        float(start_speed_mps),
+    )
+
+
+@functools.lru_cache(maxsize=256)
+def _excursion_m(
+    points_local_m: tuple[tuple[float, float], ...],
+    start_local_m: tuple[float, float],
+    yaw_local_rad: float,
+    area: WorkArea,
+    speed_mps: float | tuple[float, ...],
+    model: VehicleModel | None,
+    max_s: float,
+    current_mps: tuple[float, float],
+    start_speed_mps: float,
+) -> float:
+    """:func:`excursion_m` on hashable arguments, remembered: a bench or a sweep checks the
+    same first pattern from the same few launch points many times over."""
     # The unicycle only needs a right-handed metric frame: Local is a rotation of NED.
     vehicle = Vehicle(lambda n, e: (n, e), *start_local_m, yaw_rad=yaw_local_rad, model=model)
     vehicle.current_ne_mps = current_mps

@@ -9,6 +9,7 @@ So the pattern starts at the end nearest the launch point and ends at the recove
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 
@@ -101,17 +102,46 @@ def shortest_sweep(
     askew and leave its ends unseen). With ``interleave_within`` (a fraction) the lines
     are flown :func:`interleaved` if that trip is at most that much longer. Empty if no
     line fits."""
+    pts = _shortest_sweep(
+        region,
+        (float(start_local_m[0]), float(start_local_m[1])),
+        (float(end_local_m[0]), float(end_local_m[1])),
+        float(spacing_m),
+        tuple(float(h) for h in side_headings_rad),
+        cover,
+        interleave_within,
+    )
+    return [p.copy() for p in pts]
+
+
+@functools.lru_cache(maxsize=256)
+def _shortest_sweep(
+    region: Polygon,
+    start_local_m: tuple[float, float],
+    end_local_m: tuple[float, float],
+    spacing_m: float,
+    side_headings_rad: tuple[float, ...],
+    cover: tuple[WorkArea, float, float] | None,
+    interleave_within: float | None,
+) -> tuple[FloatArray, ...]:
+    """:func:`shortest_sweep` on hashable arguments, remembered: the search over 180
+    directions is the costliest step of starting a mission, and a bench or a sweep starts
+    many from the same few places (the same inputs give the same floats)."""
+    start, end = np.array(start_local_m), np.array(end_local_m)
     headings = {math.radians(deg) for deg in range(180)}
     headings.update(h % math.pi for h in side_headings_rad)
     lines = [sweep_lines(region, h, spacing_m) for h in sorted(headings)]
-    plain = _shortest(region, start_local_m, end_local_m, lines, cover)
+    plain = _shortest(region, start, end, lines, cover)
     if plain is None:
-        return []
+        return ()
+    chosen = plain[1]
     if interleave_within is not None:
-        other = _shortest(region, start_local_m, end_local_m, lines, cover, True)
+        other = _shortest(region, start, end, lines, cover, True)
         if other is not None and other[0] <= (1.0 + interleave_within) * plain[0]:
-            return other[1]
-    return plain[1]
+            chosen = other[1]
+    for p in chosen:
+        p.setflags(write=False)
+    return tuple(chosen)
 
 
 def _shortest(

@@ -381,6 +381,8 @@ class Planner:
     def _check_current(self) -> None:
         """Exploring, re-send the rest of the exploration with legs cut for the current when
         it first matters, or has grown by half since the legs were last cut."""
+        if self.current.trust_s < CURRENT_TRUST_S:  # leg_step_m() is None: cheapest first
+            return
         if self.phase != "explore" or self.replay or not self.exploration or self.commander.busy:
             return
         speed = math.hypot(*self.current.ne_mps)
@@ -1024,6 +1026,7 @@ class Planner:
             self.known_patches = unary_union(
                 [self.known_patches, unary_union([core, halo]).buffer(KNOWN_PATCH_GROWTH_M)]
             )
+            shapely.prepare(self.known_patches)  # asked every half second from now on
 
     def estimate_patch(self, completed: bool, arc: bool = False) -> None:
         """Estimate the patch just gone round (all the way: ``completed``; from border to
@@ -1088,7 +1091,10 @@ class Planner:
 
     def in_known_patch(self) -> bool:
         """True if the vehicle is within a patch already gone round (grown by a margin)."""
-        return not self.known_patches.is_empty and self.known_patches.covers(Point(self.pos_local))
+        # A point intersects a region exactly when the region covers it.
+        return not self.known_patches.is_empty and bool(
+            shapely.intersects_xy(self.known_patches, *self.pos_local)
+        )
 
     def known_patch_moved(self) -> bool:
         """True if the last second's readings reach MOVED_FRACTION x soglia although the vehicle

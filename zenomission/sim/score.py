@@ -10,6 +10,7 @@ the shore). Geometry is in NED metres, x = east, y = north.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections import Counter
 from typing import Any
@@ -23,6 +24,7 @@ from shapely.ops import unary_union
 
 from zenomission.errors import ZenoError
 from zenomission.geo import FloatArray
+from zenomission.params import Params
 from zenomission.perception.patch import filled_region
 from zenomission.record import RunResult
 
@@ -185,14 +187,22 @@ def score(result: RunResult) -> dict[str, Any]:
     out["contour_coverage"] = round(float(np.mean(dist <= params.radius_m)), 4)
     out["mean_distance_m"] = round(float(np.mean(dist)), 3)
     out["p95_distance_m"] = round(float(np.percentile(dist, 95)), 3)
-    out["max_intrusion_m"] = round(max_intrusion(result, level), 3)
+    # A field that does not drift has the same contour at every time: drawn once.
+    still = tuple(result.field_.drift_ne_mps) == (0.0, 0.0)
+    out["max_intrusion_m"] = round(max_intrusion(result, level, lines=lines if still else None), 3)
     return out
 
 
-def max_intrusion(result: RunResult, level_pct: float, bin_s: float = 30.0) -> float:
+def max_intrusion(
+    result: RunResult,
+    level_pct: float,
+    bin_s: float = 30.0,
+    lines: list[FloatArray] | None = None,
+) -> float:
     """Deepest the vehicle went inside the true level (m): for each record inside it, the
     distance to the level's contour at that time (contours every ``bin_s`` seconds; a
-    field that does not drift has one contour for the whole run)."""
+    field that does not drift has one contour for the whole run: ``lines``, if the caller
+    has drawn it)."""
     assert result.field_ is not None
     t = np.asarray(result.t)
     c_true = result.field_.value_track(result.n, result.e, t)
@@ -207,10 +217,10 @@ def max_intrusion(result: RunResult, level_pct: float, bin_s: float = 30.0) -> f
         groups = [((b + 0.5) * bin_s, deep[bins == b]) for b in np.unique(bins)]
     worst = 0.0
     for t_s, idx in groups:
-        lines = true_contours(result, level_pct, t_s)
-        if not lines:
+        at_t = lines if lines is not None else true_contours(result, level_pct, t_s)
+        if not at_t:
             continue
-        tree = shapely.STRtree(shapely.points(np.concatenate(lines)))
+        tree = shapely.STRtree(shapely.points(np.concatenate(at_t)))
         _, d = tree.query_nearest(
             shapely.points(path[idx]), return_distance=True, all_matches=False
         )
@@ -274,9 +284,6 @@ def exploration_figures(result: RunResult) -> dict[str, Any]:
     """How long exploring took (s), the share of the work area within r of the true path
     while exploring (0..1), and what a lawnmower (``plan --pattern transects``, lines 2 r
     apart, from the same launch point to the recovery point) is estimated to take (s)."""
-    from zenomission.estimate import estimate_duration_s, vehicle_model
-    from zenomission.patterns.transects import transects
-
     params = result.params
     period = float(np.median(np.diff(result.t))) if len(result.t) > 1 else 0.0
     exploring = np.array([p == "explore" for p in result.phase], dtype=bool)
@@ -290,11 +297,7 @@ def exploration_figures(result: RunResult) -> dict[str, Any]:
     if result.t:
         frame = params.area.frame
         lat, lon = frame.local2geodetic(*frame.ned2local(result.n[0], result.e[0]))
-        try:
-            mission = transects(params, (float(lat), float(lon)))
-            lawnmower_s = round(estimate_duration_s(mission, vehicle_model(params)), 1)
-        except ZenoError:  # an area no transect fits in: no figure to compare with
-            pass
+        lawnmower_s = lawnmower_estimate_s(params, (float(lat), float(lon)))
     explore_s = round(float(exploring.sum()) * period, 1)
     return {
         "duration_s": explore_s,
@@ -302,6 +305,21 @@ def exploration_figures(result: RunResult) -> dict[str, Any]:
         "lawnmower_estimate_s": lawnmower_s,
         "over_lawnmower": round(explore_s / lawnmower_s, 3) if lawnmower_s else None,
     }
+
+
+@functools.lru_cache(maxsize=64)
+def lawnmower_estimate_s(params: Params, start_ll_deg: tuple[float, float]) -> float | None:
+    """What ``plan --pattern transects`` (lines 2 r apart) from ``start_ll_deg`` (lat, lon)
+    is estimated to take (s, 0.1 s), or None where no transect fits. Cached: a bench
+    worker scores many missions on one area from few launch points."""
+    from zenomission.estimate import estimate_duration_s, vehicle_model
+    from zenomission.patterns.transects import transects
+
+    try:
+        mission = transects(params, start_ll_deg)
+    except ZenoError:  # an area no transect fits in: no figure to compare with
+        return None
+    return round(estimate_duration_s(mission, vehicle_model(params)), 1)
 
 
 def patch_figures(result: RunResult) -> list[dict[str, Any]]:
