@@ -266,3 +266,46 @@ def test_bad_scenario_exit_1_with_the_key(name: str, tmp_path: Path) -> None:
     assert "Traceback" not in proc.stderr
     assert any(line.startswith(path) for line in proc.stderr.splitlines()), proc.stderr
     assert not (tmp_path / "x.jsonl").exists()
+
+
+def test_a_fast_vehicle_comes_home_slowly_enough_to_stop_there(lake: Params) -> None:
+    """At 1.5 m/s the vehicle coasts 4.5 m after the mission manager's last waypoint (at
+    0.25 m/s2): the way home ends at a speed that stops it within ARRIVAL_COAST_M; at
+    Zeno's 0.5 m/s the list is the plain one."""
+    from zenomission.estimate import vehicle_model
+    from zenomission.geo import FastFrame
+    from zenomission.planning.planner import ARRIVAL_COAST_M, Planner
+    from zenomission.sim.vehicle import State, Vehicle
+
+    class Quiet:
+        def replace(self, *args: object, **kwargs: object) -> None: ...
+
+    fast = dataclasses.replace(lake, speed_mps=1.5)
+    planner = Planner(fast, RobustTracker(), Quiet(), lambda t, s: None)  # type: ignore[arg-type]
+    v = lake.area.vertices_local_m
+    planner.pos_local = (float(v.mean(axis=0)[0]), float(v.mean(axis=0)[1]))
+    far = (float(v[0][0] + 0.3 * (v[2][0] - v[0][0])), float(v[0][1] + 0.3 * (v[2][1] - v[0][1])))
+    home = planner.arriving([far])
+    # Braking from 1.5 to 0.5 m/s takes 4 m (plus 1 m of acceptance): a waypoint there.
+    assert [w.speed_mps for w in home] == [1.5, 0.5]
+    frame = FastFrame(lake.area.frame)
+
+    def stop_past_m(waypoints: tuple) -> float:  # type: ignore[type-arg]
+        n0, e0 = frame.local2ned(*planner.pos_local)
+        end = frame.ll2ned(*waypoints[-1].ll)
+        vehicle = Vehicle(frame.ll2ned, n0, e0, model=vehicle_model(fast))
+        vehicle.yaw = float(np.arctan2(end[1] - e0, end[0] - n0))
+        vehicle.speed = 1.5
+        vehicle.upload(waypoints)
+        vehicle.start()
+        for _ in range(3000):
+            vehicle.advance(0.1)
+            if vehicle.state is State.COMPLETED and vehicle.speed == 0.0:
+                break
+        return float(np.hypot(vehicle.n - end[0], vehicle.e - end[1]))
+
+    assert stop_past_m(home) <= ARRIVAL_COAST_M + 0.1
+    assert stop_past_m(planner.waypoints([far])) > 3.0
+    zeno = Planner(lake, RobustTracker(), Quiet(), lambda t, s: None)  # type: ignore[arg-type]
+    zeno.pos_local = planner.pos_local
+    assert zeno.arriving([far]) == zeno.waypoints([far])

@@ -85,6 +85,8 @@ RETURN_RESERVE_S = 30.0
 #: outside the area beyond this (m) insets them that much more, at most this many times.
 KEEP_INSIDE_TOLERANCE_M = 0.2
 KEEP_INSIDE_TRIES = 4
+#: The way home ends slowly enough for the vehicle to coast this far (m) at most past it.
+ARRIVAL_COAST_M = 0.5
 #: The mission manager's states (Zeno): the current is estimated only on them.
 ZENO_STATES = ("IDLE", "READY", "RUNNING", "PAUSED", "COMPLETED")
 #: A vehicle that heads for a waypoint while the water sets it sideways at k x its speed
@@ -1113,7 +1115,39 @@ class Planner:
         pts = self.safe_return() if self.tracker.return_mode == "safe" else self.perimeter_return()
         self.set_phase("return")
         self.flying = None
-        self.commander.replace(self.waypoints(self.densify([self.pos_local, *pts])[1:]))
+        self.commander.replace(self.arriving(self.densify([self.pos_local, *pts])[1:]))
+
+    def arriving(self, points_local_m: Sequence[tuple[float, float]]) -> tuple[Waypoint, ...]:
+        """Waypoints home (Local points, m, the last the recovery point) whose last stretch is
+        flown slowly enough to stop within ARRIVAL_COAST_M (m) past the last waypoint: the
+        mission manager ends the list there, and the vehicle coasts to a stop (speed^2 / 2
+        accel_mps2: 4.5 m from 1.5 m/s at 0.25 m/s2). The stretch starts where braking from
+        the cruise speed must (plus the waypoint's acceptance radius); at Zeno's 0.5 m/s
+        nothing changes."""
+        p = self.params
+        slow = math.sqrt(2.0 * p.accel_mps2 * ARRIVAL_COAST_M)
+        pts = [(float(a), float(b)) for a, b in points_local_m]
+        if slow >= p.speed_mps or not pts:
+            return self.waypoints(pts)
+        brake_m = (p.speed_mps**2 - slow**2) / (2.0 * p.accel_mps2)
+        brake_m += vehicle_model(p).accept_radius_m
+        path = [self.pos_local, *pts]
+        # Back from the end along the path to where braking starts: a waypoint there.
+        left = brake_m
+        k = len(path) - 1
+        while k > 0 and math.dist(path[k - 1], path[k]) < left:
+            left -= math.dist(path[k - 1], path[k])
+            k -= 1
+        if k > 0:
+            (a0, b0), (a1, b1) = path[k - 1], path[k]
+            u = 1.0 - left / math.dist(path[k - 1], path[k])
+            path.insert(k, (a0 + u * (a1 - a0), b0 + u * (b1 - b0)))
+            k += 1
+        # Waypoints path[1:]; those from index k on are flown (towards) at the slow speed.
+        out = self.waypoints(path[1:])
+        return tuple(
+            dataclasses.replace(w, speed_mps=slow) if i + 1 >= k else w for i, w in enumerate(out)
+        )
 
     def perimeter_return(self) -> list[tuple[float, float]]:
         """The seed's return: to the nearest vertex, then along the perimeter to WP0, then recovery."""
