@@ -70,6 +70,27 @@ def test_a_loop_outside_the_level_gives_the_level(sx: float, sy: float) -> None:
     assert est.max_reading_pct == pytest.approx(r[:, 3].max())
 
 
+def test_a_loop_gone_round_one_and_a_half_times_still_encloses_the_patch() -> None:
+    """A loop closed late goes on over its start, 0.6 m further out: what it goes round
+    twice is still inside it (an even-odd repair of its polygon leaves a ring there, and
+    the contour then lay on the wrong side of the track, outside it)."""
+    from shapely.validation import make_valid
+
+    from zenomission.perception.patch import enclosed_region
+
+    r = track_round(8.0, 8.0, 51.0, 0.4, (0.0, 0.0))
+    extra = r[: len(r) // 2].copy()
+    out = extra[:, 1:3] - 50.0
+    extra[:, 1:3] = 50.0 + out * (1.0 + 0.6 / np.hypot(*out.T))[:, None]
+    extra[:, 0] += r[-1, 0] + 0.1
+    extra[:, 3] = gaussian(extra[:, 1] - 50, extra[:, 2] - 50, 8.0, 8.0)
+    track = np.vstack([r, extra])
+    hint = enclosed_region(track[:, 1:3])
+    assert make_valid(Polygon(track[:, 1:3])).area < 0.6 * hint.area  # half a ring
+    est = estimate_patch(track, LEVEL, hint, AREA, completed=True)
+    assert est is not None and iou(est.region_m, truth(8.0, 8.0)) >= 0.95
+
+
 @pytest.mark.parametrize(("sx", "sy"), [(8.0, 8.0), (14.0, 5.0)])
 def test_a_steady_track_that_barely_weaves_still_gives_the_level(sx: float, sy: float) -> None:
     """A tracker holding a straight level weaves by a centimetre: those windows still tell

@@ -220,13 +220,21 @@ def fit_drift(points_m: FloatArray, t_s: FloatArray) -> tuple[FloatArray, float,
     return x[2:4].copy(), rms, fixed_rms
 
 
+def enclosed_region(points_m: FloatArray | list[tuple[float, float]]) -> BaseGeometry:
+    """The region (m) a closed line of points (at least 3) encloses, all of it: where the
+    line crosses itself or goes round more than once, every piece it encloses. (GEOS's
+    "structure" repair; the default "linework" one goes by even-odd and leaves out what
+    a loop gone round one and a half times encloses twice: a ring, not the patch.)"""
+    import shapely
+
+    return shapely.make_valid(Polygon(points_m), method="structure", keep_collapsed=False)
+
+
 def contour_region(points_m: FloatArray) -> BaseGeometry:
     """The region (Local m) a closed contour's points enclose: the largest valid piece."""
-    from shapely.validation import make_valid
-
     if len(points_m) < 3:
         return Polygon()
-    return contour_region_of(make_valid(Polygon(points_m)))
+    return contour_region_of(enclosed_region(points_m))
 
 
 def contour_region_of(region: BaseGeometry) -> BaseGeometry:

@@ -43,6 +43,7 @@ from shapely.geometry.base import BaseGeometry
 from shapely.ops import nearest_points, split, unary_union
 from shapely.validation import make_valid
 
+from zenomission.perception.patch import enclosed_region
 from zenomission.planning.planner import Finished, Fly, Lost, Planner, Step
 from zenomission.route import into
 
@@ -750,7 +751,7 @@ class RobustTracker:
         if len(pts) < 3:
             return Polygon()
         if self.border_hits == 0:
-            poly = make_valid(Polygon(pts))
+            poly = enclosed_region(pts)
             return poly if poly.area > 0 else Polygon()
         return self._arc_side(planner, pts)
 
@@ -762,7 +763,7 @@ class RobustTracker:
         arr = np.asarray(pts)
         side = self._patch_side(planner, arr)
         if side is None:
-            poly = make_valid(Polygon(pts))
+            poly = enclosed_region(pts)
             return poly if poly.area > 0 else Polygon()
         # The arc ends a lookahead short of the border: the hull takes in the strip
         # between its ends and the border, where the patch goes on.
