@@ -129,3 +129,39 @@ def test_the_faithful_tracker_guarded_stays_in_the_area(scenario: str) -> None:
         e.startswith("guard: flown as asked, the vehicle would leave the area by")
         for _, e in result.event_list
     )
+
+
+def test_a_u_turn_at_speed_near_the_border_is_slowed_not_moved_in(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """A vehicle at 1.0 m/s, 1.4 m inside the border, heading away from the way home: the
+    turn onto the list (2.9 m radius) would take it 0.4 m out. The guard slows the first
+    leg rather than move the list's waypoints in (that ended the way home 3.75 m short
+    of the recovery point on every basin mission at 1.0 m/s)."""
+    from zenomission.bench.families import AREAS, params_text
+    from zenomission.estimate import vehicle_model
+    from zenomission.planning.guard import Guard
+
+    path = tmp_path / "basin.yaml"
+    path.write_text(params_text(AREAS[1]) + "speed: 1.0\n")
+    basin = load_params(path).params
+    assert basin is not None
+    area = basin.area
+
+    class Inner:
+        sent: tuple[Waypoint, ...] = ()
+
+        def replace(self, waypoints: tuple[Waypoint, ...], steer: bool = False) -> None:
+            self.sent = waypoints
+
+    local = [(124.01, 82.93, 1.0), (124.07, 83.92, 0.5), (125.18, 84.95, 0.5)]
+    home = tuple(
+        Waypoint(*area.to_geodetic((a, b)), speed_mps=v)  # type: ignore[misc]
+        for a, b, v in local
+    )
+    logs: list[str] = []
+    inner = Inner()
+    state = ((122.86, 65.88), math.radians(-92.0), 1.0, (0.0, 0.0))
+    guard = Guard(inner, area, logs.append, lambda: state, vehicle_model(basin))  # type: ignore[arg-type]
+    guard.replace(home)
+    assert [w.ll for w in inner.sent] == [w.ll for w in home]
+    assert inner.sent[0].speed_mps == 0.5 and logs
+    assert "on the turn onto the list: its first leg slowed to 0.5 m/s" in logs[-1]

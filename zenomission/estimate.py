@@ -69,8 +69,34 @@ def excursion_m(
     at ``current_mps`` (Local m/s), moving at ``start_speed_mps`` (m/s) to begin with; 0 if
     it stays in. Counted from the first moment inside (a launch on the shore is not an
     excursion)."""
+    return excursion_leg_m(
+        points_local_m,
+        start_local_m,
+        yaw_local_rad,
+        area,
+        speed_mps,
+        model,
+        max_s,
+        current_mps,
+        start_speed_mps,
+    )[0]
+
+
+def excursion_leg_m(
+    points_local_m: Sequence[tuple[float, float]],
+    start_local_m: tuple[float, float],
+    yaw_local_rad: float,
+    area: WorkArea,
+    speed_mps: float | Sequence[float],
+    model: VehicleModel | None = None,
+    max_s: float = 4 * 3600.0,
+    current_mps: tuple[float, float] = (0.0, 0.0),
+    start_speed_mps: float = 0.0,
+) -> tuple[float, int]:
+    """:func:`excursion_m` (m), and the index of the point the model was flying to when
+    it was farthest out (0: on the turn onto the list from where the vehicle is)."""
     if not len(points_local_m):
-        return 0.0
+        return 0.0, 0
     return _excursion_m(
         tuple((float(a), float(b)) for a, b in points_local_m),
         (float(start_local_m[0]), float(start_local_m[1])),
@@ -95,8 +121,8 @@ def _excursion_m(
     max_s: float,
     current_mps: tuple[float, float],
     start_speed_mps: float,
-) -> float:
-    """:func:`excursion_m` on hashable arguments, remembered: a bench or a sweep checks the
+) -> tuple[float, int]:
+    """:func:`excursion_leg_m` on hashable arguments, remembered: a bench or a sweep checks the
     same first pattern from the same few launch points many times over."""
     # The unicycle only needs a right-handed metric frame: Local is a rotation of NED.
     vehicle = Vehicle(lambda n, e: (n, e), *start_local_m, yaw_rad=yaw_local_rad, model=model)
@@ -113,19 +139,24 @@ def _excursion_m(
     ]
     vehicle.state = State.RUNNING
     track: list[tuple[float, float]] = []
+    legs: list[int] = []
     steps = 0
     while vehicle.state is State.RUNNING and steps * STEP_S < max_s:
         vehicle.advance(STEP_S)
         steps += 1
         if steps % 2 == 0:  # every 0.2 s: an excursion lasts seconds
             track.append((vehicle.n, vehicle.e))
+            legs.append(vehicle.index)
     if not track:
-        return 0.0
+        return 0.0, 0
     xy = np.asarray(track)
     inside = shapely.contains_xy(area.polygon, xy[:, 0], xy[:, 1])
     if not inside.any():
-        return 0.0
-    after = xy[int(np.argmax(inside)) :][~inside[int(np.argmax(inside)) :]]
-    if not len(after):
-        return 0.0
-    return float(np.max(shapely.distance(area.polygon, shapely.points(after[:, 0], after[:, 1]))))
+        return 0.0, 0
+    first_in = int(np.argmax(inside))
+    out = np.flatnonzero(~inside[first_in:]) + first_in
+    if not len(out):
+        return 0.0, 0
+    d = shapely.distance(area.polygon, shapely.points(xy[out, 0], xy[out, 1]))
+    worst = int(np.argmax(d))
+    return float(d[worst]), legs[int(out[worst])]

@@ -11,7 +11,9 @@ A waypoint inside the area can still carry the vehicle out of it: one on the bor
 sharp corner, or a reversal at the border (the faithful tracker's), is overshot by about
 the vehicle's turning radius. Given the vehicle's state and model, the guard flies each
 list with the stubs' vehicle model first; if that flight leaves the area by more than
-``MODEL_TOLERANCE_M``, the waypoints near the border are moved that much further in
+``MODEL_TOLERANCE_M`` on the turn onto the list from where the vehicle is (a U-turn at
+speed near the border), the first leg is flown slower (``TURN_SLOWDOWNS``); otherwise,
+or if that is not enough, the waypoints near the border are moved that much further in
 (and logged: ``guard: flown as asked, the vehicle would leave the area by X m: ...``),
 up to ``MODEL_TRIES`` times. The guard sits in the command path, not in a tracker, so
 that no tracker can bypass it.
@@ -26,7 +28,7 @@ from typing import Any
 from shapely.geometry import Point
 
 from zenomission.area import WorkArea
-from zenomission.estimate import VehicleModel, excursion_m
+from zenomission.estimate import VehicleModel, excursion_leg_m
 from zenomission.mission import Waypoint
 from zenomission.planning.command import Commander, CommandStats
 from zenomission.route import into
@@ -109,9 +111,16 @@ class Guard:
 
     def _excursion_m(self, waypoints: Sequence[Waypoint], state: VehicleState) -> float:
         """How far (m) the model flying ``waypoints`` from ``state`` leaves the area."""
+        return self._excursion_leg(waypoints, state)[0]
+
+    def _excursion_leg(
+        self, waypoints: Sequence[Waypoint], state: VehicleState
+    ) -> tuple[float, int]:
+        """:meth:`_excursion_m` (m) and the index of the waypoint the model was flying to
+        when farthest out."""
         pos, yaw, speed, current = state
         pts = [tuple(float(x) for x in self.area.to_local(w.ll)) for w in waypoints]
-        return excursion_m(
+        return excursion_leg_m(
             pts,  # type: ignore[arg-type]
             pos,
             yaw,
@@ -128,9 +137,22 @@ class Guard:
         state = self.state() if self.state is not None else None
         if state is None or not waypoints:
             return waypoints
-        out = self._excursion_m(waypoints, state)
+        out, leg = self._excursion_leg(waypoints, state)
         if out <= MODEL_TOLERANCE_M:
             return waypoints
+        if leg == 0:
+            # Out on the turn onto the list from where the vehicle is (a U-turn at speed
+            # near the border): taken slower it is tighter, and the waypoints stay put
+            # (moving the list's border waypoints in would end the way home metres short).
+            for factor in TURN_SLOWDOWNS:
+                speed = max(MIN_TURN_SPEED_MPS, factor * waypoints[0].speed_mps)
+                slowed = (replace(waypoints[0], speed_mps=speed), *waypoints[1:])
+                if self._excursion_m(slowed, state) <= MODEL_TOLERANCE_M:
+                    self.log(
+                        f"guard: flown as asked, the vehicle would leave the area by {out:.2f} m"
+                        f" on the turn onto the list: its first leg slowed to {speed:.2g} m/s"
+                    )
+                    return slowed
         first, inset, kept = out, self.inset_m, waypoints
         # The waypoints nearest the border are moved in first, however far in they are
         # (a corner 2 m in is overshot by a 4 m turning radius).
