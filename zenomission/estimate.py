@@ -52,36 +52,6 @@ def model_text(model: VehicleModel | None = None) -> str:
     return f"turns <= {m.max_turn_rate_dps:g} deg/s, acceleration <= {m.max_accel_mps2:g} m/s2, waypoint reached within {m.accept_radius_m:g} m"
 
 
-def excursion_m(
-    points_local_m: Sequence[tuple[float, float]],
-    start_local_m: tuple[float, float],
-    yaw_local_rad: float,
-    area: WorkArea,
-    speed_mps: float | Sequence[float],
-    model: VehicleModel | None = None,
-    max_s: float = 4 * 3600.0,
-    current_mps: tuple[float, float] = (0.0, 0.0),
-    start_speed_mps: float = 0.0,
-) -> float:
-    """How far (m) outside ``area`` the stub's vehicle model goes flying these Local points
-    (m) at ``speed_mps`` (one speed, or one per point) from ``start_local_m``, heading
-    ``yaw_local_rad``, in water moving
-    at ``current_mps`` (Local m/s), moving at ``start_speed_mps`` (m/s) to begin with; 0 if
-    it stays in. Counted from the first moment inside (a launch on the shore is not an
-    excursion)."""
-    return excursion_leg_m(
-        points_local_m,
-        start_local_m,
-        yaw_local_rad,
-        area,
-        speed_mps,
-        model,
-        max_s,
-        current_mps,
-        start_speed_mps,
-    )[0]
-
-
 def excursion_leg_m(
     points_local_m: Sequence[tuple[float, float]],
     start_local_m: tuple[float, float],
@@ -93,8 +63,12 @@ def excursion_leg_m(
     current_mps: tuple[float, float] = (0.0, 0.0),
     start_speed_mps: float = 0.0,
 ) -> tuple[float, int]:
-    """:func:`excursion_m` (m), and the index of the point the model was flying to when
-    it was farthest out (0: on the turn onto the list from where the vehicle is)."""
+    """How far (m) outside ``area`` the stub's vehicle model goes flying these Local points
+    (m) at ``speed_mps`` (one speed, or one per point) from ``start_local_m``, heading
+    ``yaw_local_rad``, in water moving at ``current_mps`` (Local m/s), moving at
+    ``start_speed_mps`` (m/s) to begin with (0 if it stays in; counted from the first
+    moment inside: a launch on the shore is not an excursion), and the index of the point
+    it was flying to when farthest out (0: on the turn onto the list from where it is)."""
     if not len(points_local_m):
         return 0.0, 0
     return _excursion_m(

@@ -29,7 +29,7 @@ from shapely.geometry import LineString, MultiPoint, Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import unary_union
 
-from zenomission.estimate import excursion_m, vehicle_model
+from zenomission.estimate import excursion_leg_m, vehicle_model
 from zenomission.geo import FastFrame, FloatArray
 from zenomission.mission import Waypoint
 from zenomission.nav import NavStatus
@@ -925,7 +925,7 @@ class Planner:
         extra = 0.0
         pts = pattern(extra)
         for _ in range(KEEP_INSIDE_TRIES):
-            out = excursion_m(
+            out, _ = excursion_leg_m(
                 self.densify([self.pos_local, *pts])[1:],
                 self.pos_local,
                 self.yaw_local_rad,
