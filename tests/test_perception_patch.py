@@ -103,6 +103,19 @@ def test_a_steady_track_that_barely_weaves_still_gives_the_level(sx: float, sy: 
     assert iou(est.region_m, true) >= 0.85
 
 
+def test_a_small_patch_comes_out_its_size() -> None:
+    """Round a 3 m patch the windows near the track's ends lean (its mean line is one-sided
+    there) and saw half the slope: the estimate came out 12 % small."""
+    sigma, radius_m, speed = 3.0, 3.75, 0.3
+    t = np.arange(0.0, 2 * math.pi * radius_m / speed, 0.1)
+    rho = radius_m + 0.1 * np.sin(2 * math.pi * t / 4.0)  # weaving 0.1 m every 4 s
+    a, b = rho * np.cos(speed * t / radius_m), rho * np.sin(speed * t / radius_m)
+    r = np.column_stack([t, a + 50, b + 50, gaussian(a, b, sigma, sigma)])
+    est = estimate_patch(r, LEVEL, Polygon(r[:, 1:3]), AREA, completed=True)
+    assert est is not None
+    assert abs(est.region_m.area / truth(sigma, sigma).area - 1.0) <= 0.08
+
+
 def test_a_drifting_patch_is_brought_back_to_mid_loop_and_its_drift_measured() -> None:
     r = track_round(8.0, 8.0, 51.0, 0.4, (0.03, -0.02))
     est = estimate_patch(r, LEVEL, Polygon(r[:, 1:3]), AREA, completed=True)
@@ -130,12 +143,15 @@ def test_an_arc_from_border_to_border_is_closed_by_the_border() -> None:
     assert iou(est.region_m, true) >= 0.85
 
 
-def test_an_arc_begun_midway_and_turned_back_at_the_border_is_no_loop() -> None:
+@pytest.mark.parametrize("sigma", [8.0, 12.0])
+def test_an_arc_begun_midway_and_turned_back_at_the_border_is_no_loop(sigma: float) -> None:
     """As the robust tracker flies a patch at the border: from where it met the level to the
     border, back along its track, on round to the border's other side. Completed, but no
     loop: the region is closed by the border, not by the chord from the far end back to
-    where it began (which cut off half of a bench border patch)."""
-    r = track_round(8.0, 8.0, 51.0, 0.4, (0.0, 0.0))
+    where it began (which cut off half of a bench border patch). Where it began may be
+    far from the border (12 m for the wider patch: it used to be taken for too little
+    gone round, as its first point was not near the border)."""
+    r = track_round(sigma, sigma, 51.0, 0.4, (0.0, 0.0))
     area = box(0, 0, 50, 100)
     inside = r[r[:, 1] < 49.0]
     # The loop runs round counter-clockwise from the east: its part inside the area goes
@@ -148,7 +164,7 @@ def test_an_arc_begun_midway_and_turned_back_at_the_border_is_no_loop() -> None:
     hint = Polygon(inside[:, 1:3]).intersection(area)
     est = estimate_patch(track, LEVEL, hint, area, completed=True, closed=False)
     assert est is not None and est.completed
-    true = truth(8.0, 8.0).intersection(area)
+    true = truth(sigma, sigma).intersection(area)
     assert iou(est.region_m, true) >= 0.85
     assert abs(est.region_m.area / true.area - 1.0) <= 0.15
 

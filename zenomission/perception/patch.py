@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from shapely.geometry import Point, Polygon
+from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from zenomission.geo import FloatArray
@@ -55,6 +55,8 @@ MIN_GRADIENT_PCT_M = 2.0
 GRADIENT_SPREAD = 2.0
 #: No point moves further than this (m).
 MAX_SHIFT_M = 4.0
+#: A closed track whose end is this near its start (m) is taken round as a loop.
+CLOSE_M = 3.0
 #: The readings' rate (for a lagging sensor) is fitted over this long (s) each side.
 RATE_HALF_S = 0.5
 #: A drift is applied when it moves the patch at least this far (m) during the loop and
@@ -87,14 +89,20 @@ def _moving_mean(s_m: FloatArray, values: FloatArray, half_m: float) -> FloatArr
 
 
 def level_contour(
-    readings: FloatArray, level_pct: float, inside: BaseGeometry, fix_noise_m: float = 0.0
+    readings: FloatArray,
+    level_pct: float,
+    inside: BaseGeometry,
+    fix_noise_m: float = 0.0,
+    closed: bool = False,
 ) -> Contour | None:
     """The ``level_pct`` contour next to a track (see the module docstring).
 
     ``readings`` is (N, 4): t (s), a, b (Local m, where the water was sensed), c (percent),
     in time order. ``inside`` is a region on the patch's side of the track (the tracker's
-    own estimate), to tell which way the patch lies. None for fewer than 10 readings or a
-    track shorter than 2 SMOOTH_M.
+    own estimate), to tell which way the patch lies. A ``closed`` track whose end is
+    within CLOSE_M of its start is taken round as a loop (every moving mean and window
+    wraps over the join). None for fewer than 10 readings or a track shorter than
+    2 SMOOTH_M.
     """
     r = np.asarray(readings, dtype=float)
     if len(r) < 10:
@@ -110,6 +118,17 @@ def level_contour(
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
     if len(r) < 10 or s[-1] < 2 * SMOOTH_M:
         return None
+    inner = slice(0, len(r))
+    if closed and math.dist(pts[0], pts[-1]) <= CLOSE_M:
+        # A loop has no ends: near them, one-sided means and windows leaned, and round a
+        # 3 m patch saw half the slope across (the estimate 12 % small). Each end gets
+        # the other's path before it, then is cut back.
+        pad = WINDOW_M + FIT_HALF_M
+        head, tail = np.flatnonzero(s <= pad), np.flatnonzero(s >= s[-1] - pad)
+        inner = slice(len(tail), len(tail) + len(r))
+        r = np.vstack([r[tail], r, r[head]])
+        pts = np.vstack([pts[tail], pts, pts[head]])
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
     centre = _moving_mean(s, pts, WINDOW_M)
     inward = inward_normals(centre, s, inside)
     if inward is None:
@@ -117,7 +136,7 @@ def level_contour(
     gradient, pooled = _cross_gradient(s, pts, r[:, 3], inward)
     shift = np.clip((level_pct - r[:, 3]) / gradient, -MAX_SHIFT_M, MAX_SHIFT_M)
     level = _moving_mean(s, pts + shift[:, None] * inward, SMOOTH_M)
-    return Contour(level, inward, r[:, 0].copy(), pooled)
+    return Contour(level[inner], inward[inner], r[inner, 0].copy(), pooled)
 
 
 def _cross_gradient(
@@ -344,6 +363,17 @@ def unlagged(readings: FloatArray, lag_s: float) -> FloatArray:
     return r
 
 
+def _touches_border_twice(points_m: FloatArray, area_polygon: BaseGeometry) -> bool:
+    """Whether a line of points (Local m) comes within BORDER_M of the work area's border
+    in its first half and again in its second: an arc from border to border, begun at the
+    border or midway (then flown to the border, back, and on to the border's other side)."""
+    import shapely
+
+    near = shapely.distance(area_polygon.exterior, shapely.points(points_m)) <= BORDER_M
+    half = len(points_m) // 2
+    return bool(near[:half].any() and near[half:].any())
+
+
 def estimate_patch(
     readings: FloatArray,
     level_pct: float,
@@ -366,12 +396,12 @@ def estimate_patch(
         return None
     peak = float(r[:, 3].max())
     r = unlagged(r, lag_s)
-    contour = level_contour(r, level_pct, hint, fix_noise_m)
+    closed = completed if closed is None else closed
+    contour = level_contour(r, level_pct, hint, fix_noise_m, closed)
     if contour is None:
         return None
     pts, t = contour.points_m, contour.t_s
     drift: tuple[float, float] | None = None
-    closed = completed if closed is None else closed
     if closed:
         fit = fit_drift(pts, t)
         if fit is not None and drift_applies(fit[0], fit[1], fit[2], float(t[-1] - t[0])):
@@ -381,7 +411,7 @@ def estimate_patch(
     loop = contour_region(pts)
     if closed and loop.area >= LOOP_AREA_FRACTION * hint.area:
         region = loop
-    elif max(area_polygon.exterior.distance(Point(q)) for q in (pts[0], pts[-1])) > BORDER_M:
+    elif not _touches_border_twice(pts, area_polygon):
         return None  # neither a loop nor an arc the border closes: too little was gone round
     else:
         reach = hint.buffer(MAX_SHIFT_M).intersection(area_polygon)
