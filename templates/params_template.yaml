@@ -38,6 +38,7 @@ border_clearance: 1.0        # distance kept from the work-area border by genera
 nav_uncertainty_m: 0.0       # how wrong the vehicle's position may be [m]; kept from the border on top of border_clearance
 turn_rate_deg_s: 20.0        # the vehicle's turn rate [deg/s] (Zeno 20; a BlueROV2 about 60; a small boat 30)
 accel_mps2: 0.25             # the vehicle's acceleration [m/s^2]
+waypoint_stop: false         # true: the vehicle stops at every waypoint of a mission (ArduSub in AUTO)
 # tracking_speed: 0.5        # optional: speed going round a patch [m/s], <= speed; default speed, capped to turn within 1.4 m
 # max_mission_s: 3600        # optional time budget [s]: the planner heads home in time to be back by then
 sensor_lag_s: 0.0            # the sensor's response time constant [s]: readings are placed where the vehicle was that long ago

@@ -48,6 +48,7 @@ BAD_FILES = {
     "max_mission_short.yaml": "max_mission_s",
     "accel_text.yaml": "accel_mps2",
     "tracking_faster.yaml": "tracking_speed",
+    "waypoint_stop_text.yaml": "waypoint_stop",
 }
 
 

@@ -124,7 +124,7 @@ class _Scripted:
     def state(self) -> str:
         return self.now
 
-    def upload(self, waypoints: Sequence[Waypoint]) -> None:
+    def upload(self, waypoints: Sequence[Waypoint], steered: bool = False) -> None:
         self.sent.append("upload")
         self.now = "READY"
 
@@ -167,7 +167,7 @@ class _Locked(Vehicle):
     def _go(self, command: str) -> None:
         raise CommandRefused(command, self.state)
 
-    def upload(self, waypoints: Sequence[Waypoint]) -> None:
+    def upload(self, waypoints: Sequence[Waypoint], steered: bool = False) -> None:
         raise CommandRefused("upload", self.state)
 
 

@@ -8,7 +8,7 @@ import math
 import pytest
 
 from zenomission.mission import Waypoint
-from zenomission.sim.vehicle import TRANSITIONS, CommandRefused, State, Vehicle
+from zenomission.sim.vehicle import TRANSITIONS, CommandRefused, State, Vehicle, VehicleModel
 
 
 def _flat(lat: float, lon: float) -> tuple[float, float]:
@@ -91,6 +91,59 @@ def test_flies_to_the_waypoints_and_completes() -> None:
     assert math.degrees(max_turn) <= 20.0 + 1e-6
     # 40 m at 0.5 m/s is 80 s; turning on the spot and accelerating cost a little more.
     assert 80 < t < 110
+
+
+def _fly(v: Vehicle, limit_s: float = 600.0) -> tuple[float, list[float]]:
+    """Seconds until the list is done, and the vehicle's speed (m/s) at each waypoint."""
+    at: list[float] = []
+    v.on_reached = lambda i: at.append(v.speed)
+    v.start()
+    t = 0.0
+    while v.state is State.RUNNING and t < limit_s:
+        v.advance(0.1)
+        t += 0.1
+    assert v.state is State.COMPLETED
+    return t, at
+
+
+STRAIGHT = [Waypoint(10.0 * k, 0.0, speed_mps=0.5) for k in range(1, 5)]
+
+
+def test_a_vehicle_that_stops_at_waypoints_reaches_each_at_rest() -> None:
+    """ArduSub's AUTO: every waypoint is reached at rest, even along a straight line (each
+    stop costs about speed / acceleration: 2 s at 0.5 m/s and 0.25 m/s2); a steered
+    stretch is flown through."""
+    zeno = Vehicle(_flat, 0.0, 0.0)
+    zeno.upload(STRAIGHT)
+    t_zeno, at_zeno = _fly(zeno)
+    stops = Vehicle(_flat, 0.0, 0.0, model=VehicleModel(stop_at_waypoints=True))
+    stops.upload(STRAIGHT)
+    t_stops, at_stops = _fly(stops)
+    assert min(at_zeno[:-1]) == pytest.approx(0.5)
+    assert max(at_stops) <= 0.15  # from 0.5 m/s: at rest but for the last 0.1 s step
+    assert math.hypot(stops.n - 40.0, stops.e) <= 0.3
+    assert 3 * 1.5 < t_stops - t_zeno < 3 * 2.5
+    steered = Vehicle(_flat, 0.0, 0.0, model=VehicleModel(stop_at_waypoints=True))
+    steered.upload(STRAIGHT, steered=True)
+    assert _fly(steered)[0] == pytest.approx(t_zeno)
+
+
+def test_a_slow_turner_stopping_at_a_corner_does_not_orbit_it() -> None:
+    """At 10 deg/s a 90 degree corner onto a 3 m leg leaves the next waypoint inside the
+    turning circle of a vehicle setting off at once: it circled the waypoint for 36 s
+    (a whole turn) at every corner of a lawnmower's first minute."""
+    model = VehicleModel(max_turn_rate_dps=10.0, stop_at_waypoints=True)
+    corners = [
+        Waypoint(10.0, 0.0, speed_mps=0.5),
+        Waypoint(10.0, 3.0, speed_mps=0.5),
+        Waypoint(13.0, 3.0, speed_mps=0.5),
+        Waypoint(13.0, 6.0, speed_mps=0.5),
+    ]
+    v = Vehicle(_flat, 0.0, 0.0, model=model)
+    v.upload(corners)
+    t, at = _fly(v)
+    # 19 m at 0.5 m/s is 38 s; three 90 degree turns on the spot at 10 deg/s, 27 s more.
+    assert len(at) == 4 and t < 38 + 27 + 20
 
 
 def test_paused_holds_and_resumes() -> None:

@@ -42,14 +42,24 @@ def estimate_duration_s(
 
 def vehicle_model(params: Params) -> VehicleModel:
     """The vehicle's motion limits from a parameter file's envelope (``turn_rate_deg_s``,
-    ``accel_mps2``; the other limits as Zeno's): what the stubs fly and the planner plans with."""
-    return VehicleModel(max_turn_rate_dps=params.turn_rate_deg_s, max_accel_mps2=params.accel_mps2)
+    ``accel_mps2``, ``waypoint_stop``; the other limits as Zeno's): what the stubs fly and
+    the planner plans with."""
+    return VehicleModel(
+        max_turn_rate_dps=params.turn_rate_deg_s,
+        max_accel_mps2=params.accel_mps2,
+        stop_at_waypoints=params.waypoint_stop,
+    )
 
 
 def model_text(model: VehicleModel | None = None) -> str:
     """The vehicle model's parameters, for summaries."""
     m = model or VehicleModel()
-    return f"turns <= {m.max_turn_rate_dps:g} deg/s, acceleration <= {m.max_accel_mps2:g} m/s2, waypoint reached within {m.accept_radius_m:g} m"
+    reach = (
+        "stops at every waypoint of a mission"
+        if m.stop_at_waypoints
+        else f"waypoint reached within {m.accept_radius_m:g} m"
+    )
+    return f"turns <= {m.max_turn_rate_dps:g} deg/s, acceleration <= {m.max_accel_mps2:g} m/s2, {reach}"
 
 
 def excursion_leg_m(
@@ -62,13 +72,15 @@ def excursion_leg_m(
     max_s: float = 4 * 3600.0,
     current_mps: tuple[float, float] = (0.0, 0.0),
     start_speed_mps: float = 0.0,
+    steered: bool = False,
 ) -> tuple[float, int]:
     """How far (m) outside ``area`` the stub's vehicle model goes flying these Local points
     (m) at ``speed_mps`` (one speed, or one per point) from ``start_local_m``, heading
     ``yaw_local_rad``, in water moving at ``current_mps`` (Local m/s), moving at
-    ``start_speed_mps`` (m/s) to begin with (0 if it stays in; counted from the first
-    moment inside: a launch on the shore is not an excursion), and the index of the point
-    it was flying to when farthest out (0: on the turn onto the list from where it is)."""
+    ``start_speed_mps`` (m/s) to begin with, as a ``steered`` stretch or a mission (0 if it
+    stays in; counted from the first moment inside: a launch on the shore is not an
+    excursion), and the index of the point it was flying to when farthest out (0: on the
+    turn onto the list from where it is)."""
     if not len(points_local_m):
         return 0.0, 0
     return _excursion_m(
@@ -81,6 +93,7 @@ def excursion_leg_m(
         float(max_s),
         (float(current_mps[0]), float(current_mps[1])),
         float(start_speed_mps),
+        bool(steered),
     )
 
 
@@ -95,6 +108,7 @@ def _excursion_m(
     max_s: float,
     current_mps: tuple[float, float],
     start_speed_mps: float,
+    steered: bool,
 ) -> tuple[float, int]:
     """:func:`excursion_leg_m` on hashable arguments, remembered: a bench or a sweep checks the
     same first pattern from the same few launch points many times over."""
@@ -112,6 +126,7 @@ def _excursion_m(
         for (a, b), v in zip(points_local_m, speeds, strict=True)
     ]
     vehicle.state = State.RUNNING
+    vehicle.stopping = vehicle.model.stop_at_waypoints and not steered
     track: list[tuple[float, float]] = []
     legs: list[int] = []
     steps = 0

@@ -63,6 +63,7 @@ OPTIONAL_DEFAULTS: dict[str, Any] = {
     "max_mission_s": None,  # default: no budget but the run's --max-time
     "sensor_lag_s": 0.0,
     "tracking_speed": None,  # default: the cruise speed, capped to turn within 1.4 m
+    "waypoint_stop": False,
 }
 CONTROL_MODES = ("depth", "altitude")
 #: Going round a patch, the vehicle turns within this radius (m) unless told otherwise:
@@ -108,6 +109,9 @@ class Params:
     sensor_lag_s: float = 0.0
     #: The speed (m/s) set for going round a patch; None: see :attr:`contour_speed_mps`.
     tracking_speed_mps: float | None = None
+    #: The vehicle comes to rest at every waypoint of a mission (ArduSub in AUTO); steered
+    #: stretches (GUIDED) it flies through.
+    waypoint_stop: bool = False
     area: WorkArea = field(init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -354,6 +358,12 @@ def _validate(
     budget = _optional(
         rd, "max_mission_s", "the mission's time budget in seconds, > 60", lo=60.0, hi=1e6
     )
+    stop = raw.get("waypoint_stop", OPTIONAL_DEFAULTS["waypoint_stop"])
+    if not isinstance(stop, bool):
+        out.error(
+            rd.line("waypoint_stop"), "waypoint_stop", f"is {describe(stop)}", "true or false"
+        )
+        stop = None
 
     vertices = _read_vertices(rd, out, refused)
     recovery: LatLon | None = None
@@ -405,6 +415,8 @@ def _validate(
         return None
     if "tracking_speed" in raw and tracking is None:
         return None
+    if stop is None:
+        return None
     if any(v is None for v in values) or any(
         p.severity == "error" and p.code != ORDER_CODE for p in out.problems
     ):
@@ -437,6 +449,7 @@ def _validate(
         max_mission_s=budget,
         sensor_lag_s=float(lag),  # type: ignore[arg-type]
         tracking_speed_mps=tracking,
+        waypoint_stop=stop,
     )
 
 

@@ -104,8 +104,9 @@ class PlannerLink:
             return
         self.ground.state_name = leads_to
 
-    def upload(self, waypoints: Sequence[Waypoint]) -> None:
-        """Upload a waypoint list as a MISSION."""
+    def upload(self, waypoints: Sequence[Waypoint], steered: bool = False) -> None:
+        """Upload a waypoint list as a MISSION (Zeno flies a steered stretch as any list:
+        ``steered`` changes nothing)."""
         mission = Mission("fly", tuple(waypoints), self.home(), waypoints[-1].ll, ())
         self._do("upload", lambda: self.ground.upload_items(mission_items(mission)), "READY")
 

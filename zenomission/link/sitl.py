@@ -416,7 +416,9 @@ class SitlVehicle:
     def _load(self, items: list[Item]) -> str | None:
         """Hand a new MISSION to the vehicle; the reason if it refuses."""
         try:
-            self.vehicle.upload(waypoints_of(items))
+            # Zeno's manager cannot tell a steered stretch from a mission: every list is
+            # flown through (a vehicle that stops at waypoints is --autopilot ardupilot's).
+            self.vehicle.upload(waypoints_of(items), steered=True)
         except CommandRefused as exc:
             return str(exc)
         return None
@@ -678,7 +680,7 @@ class ArduPilotSitl(SitlVehicle):
             self.vehicle.halt()
             return
         self.current = self._seqs[start]
-        self.vehicle.steer([w for _, w in route], start)
+        self.vehicle.steer([w for _, w in route], start, steered=False)
 
     def _set_mode(self, name: str) -> int:
         if name not in self.modes:

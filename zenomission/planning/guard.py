@@ -107,14 +107,17 @@ class Guard:
                 f"guard: waypoint outside the area, clamped ({len(moved)} of {len(safe)}, "
                 f"up to {worst:.2f} m outside)"
             )
-        self.inner.replace(self._kept_in(safe), steer)
+        self.inner.replace(self._kept_in(safe, steer), steer)
 
-    def _excursion_m(self, waypoints: Sequence[Waypoint], state: VehicleState) -> float:
-        """How far (m) the model flying ``waypoints`` from ``state`` leaves the area."""
-        return self._excursion_leg(waypoints, state)[0]
+    def _excursion_m(
+        self, waypoints: Sequence[Waypoint], state: VehicleState, steer: bool = False
+    ) -> float:
+        """How far (m) the model flying ``waypoints`` from ``state`` (a steered stretch, or
+        a mission) leaves the area."""
+        return self._excursion_leg(waypoints, state, steer)[0]
 
     def _excursion_leg(
-        self, waypoints: Sequence[Waypoint], state: VehicleState
+        self, waypoints: Sequence[Waypoint], state: VehicleState, steer: bool = False
     ) -> tuple[float, int]:
         """:meth:`_excursion_m` (m) and the index of the waypoint the model was flying to
         when farthest out."""
@@ -129,15 +132,16 @@ class Guard:
             self.model,
             current_mps=current,
             start_speed_mps=speed,
+            steered=steer,
         )
 
-    def _kept_in(self, waypoints: tuple[Waypoint, ...]) -> tuple[Waypoint, ...]:
+    def _kept_in(self, waypoints: tuple[Waypoint, ...], steer: bool) -> tuple[Waypoint, ...]:
         """``waypoints`` with those near the border moved in until the vehicle model flying
         them stays in the area (see the module docstring)."""
         state = self.state() if self.state is not None else None
         if state is None or not waypoints:
             return waypoints
-        out, leg = self._excursion_leg(waypoints, state)
+        out, leg = self._excursion_leg(waypoints, state, steer)
         if out <= MODEL_TOLERANCE_M:
             return waypoints
         if leg == 0:
@@ -147,7 +151,7 @@ class Guard:
             for factor in TURN_SLOWDOWNS:
                 speed = max(MIN_TURN_SPEED_MPS, factor * waypoints[0].speed_mps)
                 slowed = (replace(waypoints[0], speed_mps=speed), *waypoints[1:])
-                if self._excursion_m(slowed, state) <= MODEL_TOLERANCE_M:
+                if self._excursion_m(slowed, state, steer) <= MODEL_TOLERANCE_M:
                     self.log(
                         f"guard: flown as asked, the vehicle would leave the area by {out:.2f} m"
                         f" on the turn onto the list: its first leg slowed to {speed:.2g} m/s"
@@ -165,7 +169,7 @@ class Guard:
             if not moved:
                 break  # nothing that near the border: the excursion is the turn onto it
             kept = moved_in
-            out = self._excursion_m(kept, state)
+            out = self._excursion_m(kept, state, steer)
             if out <= MODEL_TOLERANCE_M:
                 break
         changed = sum(a != b for a, b in zip(kept, waypoints, strict=True))
@@ -181,7 +185,7 @@ class Guard:
             for factor in TURN_SLOWDOWNS:
                 speed = max(MIN_TURN_SPEED_MPS, factor * kept[0].speed_mps)
                 slowed = (replace(kept[0], speed_mps=speed), *kept[1:])
-                if self._excursion_m(slowed, state) <= MODEL_TOLERANCE_M:
+                if self._excursion_m(slowed, state, steer) <= MODEL_TOLERANCE_M:
                     kept = slowed
                     what += f"{', and' if what else ''} its first leg slowed to {speed:.2g} m/s"
                     break

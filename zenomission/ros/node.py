@@ -66,8 +66,9 @@ class RosLink:
         """The mission manager's state as last heard (upper case)."""
         return self.status
 
-    def upload(self, waypoints: Sequence[Waypoint]) -> None:
-        """Publish the list on zeno/mm/upload_mission."""
+    def upload(self, waypoints: Sequence[Waypoint], steered: bool = False) -> None:
+        """Publish the list on zeno/mm/upload_mission (Zeno flies a steered stretch as any
+        list: ``steered`` changes nothing)."""
         self.loaded = tuple(waypoints)
         self.publish(topics.UPLOAD, self.make_list(waypoints))
 

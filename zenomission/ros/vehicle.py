@@ -80,7 +80,8 @@ def serve(
     vehicle.on_state = lambda old, new: publish_status()
     vehicle.on_reached = lambda i: log(f"t={world.t_s:.1f}s reached waypoint {i}")
     commands: dict[str, Callable[[Any], None]] = {
-        topics.UPLOAD: lambda m: vehicle.upload(topics.waypoints_of(m)),
+        # Zeno's manager cannot tell a steered stretch from a mission: flown through.
+        topics.UPLOAD: lambda m: vehicle.upload(topics.waypoints_of(m), steered=True),
         topics.START: lambda m: vehicle.start(),
         topics.PAUSE: lambda m: vehicle.pause(),
         topics.DELETE: lambda m: vehicle.delete(),

@@ -100,9 +100,10 @@ class SimLink:
         acknowledgement before it sends anything else."""
         return self.now() < self._busy_until
 
-    def upload(self, waypoints: Sequence[Waypoint]) -> None:
-        """Send a waypoint list (IDLE -> READY at the vehicle)."""
-        self._send("upload", tuple(waypoints))
+    def upload(self, waypoints: Sequence[Waypoint], steered: bool = False) -> None:
+        """Send a waypoint list (IDLE -> READY at the vehicle); ``steered``: a stretch the
+        vehicle flies through (see :class:`~zenomission.sim.vehicle.Vehicle.upload`)."""
+        self._send("upload", tuple(waypoints), steered)
 
     def start(self) -> None:
         """Send start (READY/PAUSED -> RUNNING)."""

@@ -19,6 +19,11 @@ it with acceleration bounded by ``max_accel_mps2``. A waypoint is reached within
 Water that moves (``current_ne_mps``, m/s north, east) sets the vehicle: its velocity
 over ground is its velocity through the water plus the current, in every state (the
 stub has no station keeping: a paused vehicle drifts).
+
+A vehicle whose model has ``stop_at_waypoints`` (ArduSub in AUTO: its waypoint navigation
+plans every leg of a mission to end at rest) also brakes, at ``max_accel_mps2``, to reach
+each waypoint of a list at rest, and reaches it within ``STOP_RADIUS_M``; a steered list
+(an autopilot's GUIDED targets) is flown through as Zeno flies.
 """
 
 from __future__ import annotations
@@ -60,6 +65,11 @@ TRANSITIONS: dict[str, dict[State, State]] = {
 }
 
 
+#: A vehicle that stops at its waypoints reaches one within this (m), at this speed (m/s).
+STOP_RADIUS_M = 0.3
+CREEP_MPS = 0.05
+
+
 @dataclass(frozen=True)
 class VehicleModel:
     """Motion limits of the stub (defaults: Zeno on the surface)."""
@@ -69,6 +79,8 @@ class VehicleModel:
     max_accel_mps2: float = 0.25
     accept_radius_m: float = 1.0
     vertical_speed_mps: float = 0.2
+    #: Comes to rest at every waypoint of a list that is not steered (ArduSub's AUTO).
+    stop_at_waypoints: bool = False
 
 
 def wrap_pi(angle_rad: float) -> float:
@@ -99,6 +111,8 @@ class Vehicle:
         self.state_name = self.state.value
         self.mission: list[tuple[float, float, Waypoint]] = []
         self.index = 0
+        #: Whether the list flown now is reached at rest, waypoint by waypoint.
+        self.stopping = False
         self.on_reached: Callable[[int], None] | None = None
         self.on_state: Callable[[State, State], None] | None = None
         #: The water's current (m/s north, east).
@@ -114,14 +128,16 @@ class Vehicle:
         if self.on_state:
             self.on_state(old, self.state)
 
-    def upload(self, waypoints: Sequence[Waypoint]) -> None:
-        """IDLE -> READY with a new mission (refused if empty or in another state)."""
+    def upload(self, waypoints: Sequence[Waypoint], steered: bool = False) -> None:
+        """IDLE -> READY with a new mission (refused if empty or in another state); a
+        ``steered`` one is flown through even by a vehicle that stops at waypoints."""
         if not waypoints:
             raise CommandRefused("upload of an empty mission", self.state)
         if self.state is not State.IDLE:
             raise CommandRefused("upload", self.state)
         self.mission = [(*self.to_ned(w.lat_deg, w.lon_deg), w) for w in waypoints]
         self.index = 0
+        self.stopping = self.model.stop_at_waypoints and not steered
         self._go("upload")
 
     def start(self) -> None:
@@ -139,11 +155,13 @@ class Vehicle:
         self.index = 0
 
     # --- an autopilot's own control (the ArduPilot stub), besides the mission manager ---
-    def steer(self, waypoints: Sequence[Waypoint], index: int = 0) -> None:
+    def steer(self, waypoints: Sequence[Waypoint], index: int = 0, steered: bool = True) -> None:
         """Fly ``waypoints`` from ``index`` on, whatever the manager's state (an autopilot in
-        AUTO or GUIDED); the vehicle holds at the last one (state COMPLETED)."""
+        GUIDED, or with ``steered`` False in AUTO); the vehicle holds at the last one (state
+        COMPLETED)."""
         self.mission = [(*self.to_ned(w.lat_deg, w.lon_deg), w) for w in waypoints]
         self.index = index
+        self.stopping = self.model.stop_at_waypoints and not steered
         old, self.state = (
             self.state,
             State.RUNNING if index < len(self.mission) else State.COMPLETED,
@@ -184,6 +202,16 @@ class Vehicle:
             turn = rmax if turn > rmax else (-rmax if turn < -rmax else turn)
             c = math.cos(err)
             target_speed = wp.speed_mps * c if c > 0 else 0.0
+            if self.stopping:
+                # Brake to reach it (at STOP_RADIUS_M) at rest, creeping, and never so fast
+                # that it lies inside a turning circle (the vehicle would orbit it).
+                d = math.hypot(tn - self.n, te - self.e)
+                over = d - STOP_RADIUS_M if d > STOP_RADIUS_M else 0.0
+                brake = math.sqrt(2.0 * m.max_accel_mps2 * over + CREEP_MPS * CREEP_MPS)
+                side = abs(math.sin(err))
+                if side > 1e-9:
+                    brake = min(brake, rmax * d / (2.0 * side))
+                target_speed = brake if brake < target_speed else target_speed
             dz = wp.depth_m - self.depth
             if dz:
                 step = m.vertical_speed_mps * dt_s
@@ -203,7 +231,8 @@ class Vehicle:
         if running:
             tn, te, _ = self.mission[self.index]
             dn, de = tn - self.n, te - self.e
-            if dn * dn + de * de <= m.accept_radius_m * m.accept_radius_m:
+            accept = STOP_RADIUS_M if self.stopping else m.accept_radius_m
+            if dn * dn + de * de <= accept * accept:
                 reached = self.index
                 self.index += 1
                 if self.on_reached:
