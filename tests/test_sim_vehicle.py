@@ -128,6 +128,26 @@ def test_a_vehicle_that_stops_at_waypoints_reaches_each_at_rest() -> None:
     assert _fly(steered)[0] == pytest.approx(t_zeno)
 
 
+def test_a_vehicle_that_stops_at_waypoints_holds_its_track_in_a_current() -> None:
+    """Its autopilot heads into the current so that it goes over ground for the waypoint,
+    and reaches each at rest even where the current is stronger than its creep (a vehicle
+    steering for the waypoint itself was set past it and never reached it)."""
+    v = Vehicle(_flat, 0.0, 0.0, model=VehicleModel(stop_at_waypoints=True))
+    v.current_ne_mps = (0.0, 0.15)  # across the line
+    v.upload(STRAIGHT)
+    at: list[float] = []
+    worst = 0.0
+    v.on_reached = lambda i: at.append(v.speed)
+    v.start()
+    t = 0.0
+    while v.state is State.RUNNING and t < 400:
+        v.advance(0.1)
+        worst = max(worst, abs(v.e))
+        t += 0.1
+    assert v.state is State.COMPLETED and len(at) == 4
+    assert worst < 0.5 and t < 130  # 40 m at 0.5 m/s is 80 s; 4 stops, the crab angle
+
+
 def test_a_slow_turner_stopping_at_a_corner_does_not_orbit_it() -> None:
     """At 10 deg/s a 90 degree corner onto a 3 m leg leaves the next waypoint inside the
     turning circle of a vehicle setting off at once: it circled the waypoint for 36 s

@@ -351,8 +351,9 @@ class Planner:
 
     def leg_step_m(self) -> float | None:
         """How long (m) legs may be against the estimated current, None while it is too weak
-        (or not yet known) to matter."""
-        if self.current.trust_s < CURRENT_TRUST_S:
+        (or not yet known) to matter, or for a vehicle that holds its track over ground
+        (``waypoint_stop``: an autopilot's AUTO, where every cut would be a stop)."""
+        if self.params.waypoint_stop or self.current.trust_s < CURRENT_TRUST_S:
             return None
         k = math.hypot(*self.current.ne_mps) / self.params.speed_mps
         if k < CURRENT_RATIO:
@@ -362,12 +363,13 @@ class Planner:
     def _cut_while_current_unknown(
         self, points_local_m: Sequence[tuple[float, float]]
     ) -> list[tuple[float, float]]:
-        """On Zeno's mission manager, the first stretch of the exploration (what is flown
-        before the current can be estimated) with its legs cut as for a current of
+        """On Zeno's mission manager, for a vehicle that does not stop at waypoints, the
+        first stretch of the exploration (what is flown before the current can be
+        estimated) with its legs cut as for a current of
         UNKNOWN_CURRENT_RATIO x the speed: a lawnmower's first line runs along the border,
         and a current across it would set the vehicle out before it is measured."""
         pts = [(float(p[0]), float(p[1])) for p in points_local_m]
-        if self.nav is None or self.nav.state not in ZENO_STATES:
+        if self.nav is None or self.nav.state not in ZENO_STATES or self.params.waypoint_stop:
             return pts
         step = max(MIN_LEG_M, CURVE_DEVIATION_M / (CURVE_FACTOR * UNKNOWN_CURRENT_RATIO))
         reach = 1.5 * CURRENT_TRUST_S * self.params.speed_mps

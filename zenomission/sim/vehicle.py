@@ -21,9 +21,11 @@ over ground is its velocity through the water plus the current, in every state (
 stub has no station keeping: a paused vehicle drifts).
 
 A vehicle whose model has ``stop_at_waypoints`` (ArduSub in AUTO: its waypoint navigation
-plans every leg of a mission to end at rest) also brakes, at ``max_accel_mps2``, to reach
-each waypoint of a list at rest, and reaches it within ``STOP_RADIUS_M``; a steered list
-(an autopilot's GUIDED targets) is flown through as Zeno flies.
+plans every leg of a mission to end at rest) flies a mission as an autopilot that holds
+its track over ground: heading so that its velocity over ground points at the waypoint,
+the current allowed for, and braking at ``max_accel_mps2`` to reach it, within
+``STOP_RADIUS_M``, at rest; a steered list (an autopilot's GUIDED targets) is flown
+through as Zeno flies.
 """
 
 from __future__ import annotations
@@ -187,6 +189,27 @@ class Vehicle:
         )
 
     # --- motion ---------------------------------------------------------------------
+    def _to_rest_at(self, tn: float, te: float, speed_mps: float) -> tuple[float, float]:
+        """Heading error (rad) and speed through the water (m/s) of an autopilot that holds
+        its track over ground (ArduSub's position controller): its velocity over ground
+        heads for the waypoint (NED m) at ``speed_mps``, braking at the acceleration limit
+        to reach it (within STOP_RADIUS_M) at a creep, the current allowed for; never so
+        fast that the waypoint lies inside a turning circle (it would orbit it)."""
+        bn, be = tn - self.n, te - self.e
+        d = math.hypot(bn, be)
+        over = d - STOP_RADIUS_M if d > STOP_RADIUS_M else 0.0
+        ground = math.sqrt(2.0 * self.model.max_accel_mps2 * over + CREEP_MPS * CREEP_MPS)
+        ground = speed_mps if speed_mps < ground else ground
+        cn, ce = self.current_ne_mps
+        wn, we = ground * bn / d - cn, ground * be / d - ce
+        err = (math.atan2(we, wn) - self.yaw + math.pi) % (2 * math.pi) - math.pi
+        c = math.cos(err)
+        speed = math.hypot(wn, we) * c if c > 0 else 0.0
+        side = abs(math.sin(err))
+        if side > 1e-9:
+            speed = min(speed, self._rmax * d / (2.0 * side))
+        return err, speed
+
     def advance(self, dt_s: float) -> None:
         """Integrate the motion over ``dt_s`` seconds (call with small steps, <= 0.1 s)."""
         m = self.model
@@ -195,23 +218,16 @@ class Vehicle:
         running = self.state is State.RUNNING and self.index < len(self.mission)
         if running:
             tn, te, wp = self.mission[self.index]
-            err = math.atan2(te - self.e, tn - self.n) - self.yaw
-            err = (err + math.pi) % (2 * math.pi) - math.pi
             rmax = self._rmax
+            if self.stopping:
+                err, target_speed = self._to_rest_at(tn, te, wp.speed_mps)
+            else:
+                err = math.atan2(te - self.e, tn - self.n) - self.yaw
+                err = (err + math.pi) % (2 * math.pi) - math.pi
+                c = math.cos(err)
+                target_speed = wp.speed_mps * c if c > 0 else 0.0
             turn = m.k_heading * err
             turn = rmax if turn > rmax else (-rmax if turn < -rmax else turn)
-            c = math.cos(err)
-            target_speed = wp.speed_mps * c if c > 0 else 0.0
-            if self.stopping:
-                # Brake to reach it (at STOP_RADIUS_M) at rest, creeping, and never so fast
-                # that it lies inside a turning circle (the vehicle would orbit it).
-                d = math.hypot(tn - self.n, te - self.e)
-                over = d - STOP_RADIUS_M if d > STOP_RADIUS_M else 0.0
-                brake = math.sqrt(2.0 * m.max_accel_mps2 * over + CREEP_MPS * CREEP_MPS)
-                side = abs(math.sin(err))
-                if side > 1e-9:
-                    brake = min(brake, rmax * d / (2.0 * side))
-                target_speed = brake if brake < target_speed else target_speed
             dz = wp.depth_m - self.depth
             if dz:
                 step = m.vertical_speed_mps * dt_s
