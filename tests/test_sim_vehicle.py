@@ -126,6 +126,10 @@ def test_a_vehicle_that_stops_at_waypoints_reaches_each_at_rest() -> None:
     steered = Vehicle(_flat, 0.0, 0.0, model=VehicleModel(stop_at_waypoints=True))
     steered.upload(STRAIGHT, steered=True)
     assert _fly(steered)[0] == pytest.approx(t_zeno)
+    # A list that begins where the vehicle stands.
+    here = Vehicle(_flat, 0.0, 0.0, model=VehicleModel(stop_at_waypoints=True))
+    here.upload([Waypoint(0.0, 0.0), *STRAIGHT[:1]])
+    assert _fly(here)[1][0] == 0.0
 
 
 def test_a_vehicle_that_stops_at_waypoints_holds_its_track_in_a_current() -> None:

@@ -197,6 +197,8 @@ class Vehicle:
         fast that the waypoint lies inside a turning circle (it would orbit it)."""
         bn, be = tn - self.n, te - self.e
         d = math.hypot(bn, be)
+        if d < 1e-9:  # on it: reached after this step
+            return 0.0, 0.0
         over = d - STOP_RADIUS_M if d > STOP_RADIUS_M else 0.0
         ground = math.sqrt(2.0 * self.model.max_accel_mps2 * over + CREEP_MPS * CREEP_MPS)
         ground = speed_mps if speed_mps < ground else ground
