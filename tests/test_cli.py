@@ -41,6 +41,15 @@ def test_validate_prints_the_summary() -> None:
         assert word in proc.stdout
 
 
+def test_validate_says_how_the_vehicle_flies() -> None:
+    """The envelope the stubs fly and the planner plans with, stops at waypoints included."""
+    zeno = run_cli("validate", LAKE)
+    sub = run_cli("validate", "tests/data/small/small_sub.yaml")
+    assert zeno.returncode == 0 and sub.returncode == 0, sub.stderr
+    assert "reached within 1 m" in zeno.stdout and "stops at every" not in zeno.stdout
+    assert "stops at every" in sub.stdout and "0.2 m/s2" in sub.stdout
+
+
 def test_usage_error_is_exit_2() -> None:
     assert run_cli("validate").returncode == 2
     assert run_cli("plan", LAKE, "--start", "north", "-o", "x.waypoints").returncode == 2

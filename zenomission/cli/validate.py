@@ -16,6 +16,7 @@ from zenomission.cli.options import (
     plot_option,
     scenario_option,
 )
+from zenomission.estimate import model_text, vehicle_model
 from zenomission.params import Params, load_params
 from zenomission.patterns import plan_exploration
 from zenomission.schema import Problem
@@ -159,6 +160,7 @@ def command(
             + " from a vertex (the online default)",
         ),
         ("round a patch", f"at {f['contour_speed_mps']:g} m/s" + _contour_why(result.params)),
+        ("vehicle", model_text(vehicle_model(result.params)) if result.params else "-"),
     ]
     figures_table(f"{params_file}: OK", rows)
     console.print(f"{params_file}: usable" + (f" ({len(warnings)} warning(s))" if warnings else ""))
