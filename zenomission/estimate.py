@@ -121,12 +121,11 @@ def _excursion_m(
         if isinstance(speed_mps, int | float)
         else list(speed_mps)
     )
-    vehicle.mission = [
-        (float(a), float(b), Waypoint(0.0, 0.0, speed_mps=v))
-        for (a, b), v in zip(points_local_m, speeds, strict=True)
-    ]
-    vehicle.state = State.RUNNING
-    vehicle.stopping = vehicle.model.stop_at_waypoints and not steered
+    # Local metres as the "lat, lon" of waypoints: to_ned above passes them through.
+    vehicle.steer(
+        [Waypoint(a, b, speed_mps=v) for (a, b), v in zip(points_local_m, speeds, strict=True)],
+        steered=steered,
+    )
     track: list[tuple[float, float]] = []
     legs: list[int] = []
     steps = 0

@@ -110,14 +110,14 @@ class Guard:
         self.inner.replace(self._kept_in(safe, steer), steer)
 
     def _excursion_m(
-        self, waypoints: Sequence[Waypoint], state: VehicleState, steer: bool = False
+        self, waypoints: Sequence[Waypoint], state: VehicleState, steer: bool
     ) -> float:
         """How far (m) the model flying ``waypoints`` from ``state`` (a steered stretch, or
         a mission) leaves the area."""
         return self._excursion_leg(waypoints, state, steer)[0]
 
     def _excursion_leg(
-        self, waypoints: Sequence[Waypoint], state: VehicleState, steer: bool = False
+        self, waypoints: Sequence[Waypoint], state: VehicleState, steer: bool
     ) -> tuple[float, int]:
         """:meth:`_excursion_m` (m) and the index of the waypoint the model was flying to
         when farthest out."""
