@@ -22,7 +22,7 @@ WP1: [43.706265231, 10.475398388]
 WP2: [43.705996239, 10.475276302]
 WP3: [43.70593777, 10.475590244]
 depth: 1.0
-# ArduSub's AUTO stops at every waypoint. Its acceleration, fitted to ArduSub SITL flying
-# this area's lawnmower with no patch: 411 s of exploration (simulate with it: 414 s).
+# ArduSub's AUTO stops at every waypoint (see the README: Vehicles that stop at every
+# waypoint; against ArduSub SITL, simulate with these takes 0.89x of its mission time).
 waypoint_stop: true
 accel_mps2: 0.2
