@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pyproj import Geod, Transformer
+from pyproj.enums import TransformDirection
 
 WGS84_A_M = 6378137.0
 WGS84_F = 1 / 298.257223563
@@ -81,7 +82,7 @@ def ned2geodetic(
         np.asarray(e_m, dtype=float), np.asarray(n_m, dtype=float), -np.asarray(d_m, dtype=float)
     )
     lat, lon, h = _topocentric(float(lat0_deg), float(lon0_deg), float(h0_m)).transform(
-        np.array(e), np.array(n), np.array(u), direction="INVERSE"
+        np.array(e), np.array(n), np.array(u), direction=TransformDirection.INVERSE
     )
     lon = (np.asarray(lon) + 180.0) % 360.0 - 180.0
     return np.asarray(lat), lon, np.asarray(h)
@@ -196,28 +197,39 @@ class FastFrame:
 
     frame: LocalFrame
 
+    @cached_property
+    def _topocentric(self) -> Transformer:
+        return _topocentric(*self.frame.origin_ll_deg, 0.0)
+
+    @cached_property
+    def _rotation(self) -> tuple[float, float, float, float]:
+        """cos, sin of the Local axes' angle and the Local offset (m)."""
+        off = self.frame.offset_local_m
+        alpha = self.frame.alpha_rad
+        return math.cos(alpha), math.sin(alpha), off[0], off[1]
+
     def ll2ned(self, lat_deg: float, lon_deg: float) -> tuple[float, float]:
         """Geodetic (deg) -> NED north, east (m) on the ellipsoid surface."""
-        e, n, _ = _topocentric(*self.frame.origin_ll_deg, 0.0).transform(lat_deg, lon_deg, 0.0)
+        e, n, _ = self._topocentric.transform(lat_deg, lon_deg, 0.0)
         return n, e
 
     def ned2ll(self, n_m: float, e_m: float) -> tuple[float, float]:
         """NED north, east (m) of a surface point -> geodetic lat, lon (deg)."""
         up = -(n_m * n_m + e_m * e_m) / (2 * _MEAN_RADIUS_M)
-        lat, lon, _ = _topocentric(*self.frame.origin_ll_deg, 0.0).transform(
-            e_m, n_m, up, direction="INVERSE"
+        # The enum, not its name: pyproj parses a string direction on every call.
+        lat, lon, _ = self._topocentric.transform(
+            e_m, n_m, up, direction=TransformDirection.INVERSE
         )
         return lat, (lon + 180.0) % 360.0 - 180.0
 
     def ned2local(self, n_m: float, e_m: float) -> tuple[float, float]:
         """NED (m) -> Local (m), floats."""
-        c, s = math.cos(self.frame.alpha_rad), math.sin(self.frame.alpha_rad)
-        off = self.frame.offset_local_m
-        return c * n_m + s * e_m - off[0], -s * n_m + c * e_m - off[1]
+        c, s, off_a, off_b = self._rotation
+        return c * n_m + s * e_m - off_a, -s * n_m + c * e_m - off_b
 
     def local2ned(self, a_m: float, b_m: float) -> tuple[float, float]:
         """Local (m) -> NED (m), floats."""
-        c, s = math.cos(self.frame.alpha_rad), math.sin(self.frame.alpha_rad)
-        a = a_m + self.frame.offset_local_m[0]
-        b = b_m + self.frame.offset_local_m[1]
+        c, s, off_a, off_b = self._rotation
+        a = a_m + off_a
+        b = b_m + off_b
         return c * a - s * b, s * a + c * b

@@ -128,15 +128,14 @@ def _shortest_sweep(
     directions is the costliest step of starting a mission, and a bench or a sweep starts
     many from the same few places (the same inputs give the same floats)."""
     start, end = np.array(start_local_m), np.array(end_local_m)
-    headings = {math.radians(deg) for deg in range(180)}
-    headings.update(h % math.pi for h in side_headings_rad)
-    lines = [sweep_lines(region, h, spacing_m) for h in sorted(headings)]
-    plain = _shortest(region, start, end, lines, cover)
+    plain = _shortest(region, start, end, _sweeps(region, spacing_m, side_headings_rad), cover)
     if plain is None:
         return ()
     chosen = plain[1]
     if interleave_within is not None:
-        other = _shortest(region, start, end, lines, cover, True)
+        other = _shortest(
+            region, start, end, _sweeps(region, spacing_m, side_headings_rad, True), cover
+        )
         if other is not None and other[0] <= (1.0 + interleave_within) * plain[0]:
             chosen = other[1]
     for p in chosen:
@@ -144,33 +143,80 @@ def _shortest_sweep(
     return tuple(chosen)
 
 
-def _shortest(
+class _Sweep:
+    """One way of flying a direction's lines: its points (Local m), their length (m), and
+    the shares of work areas within r of it, as they are asked for."""
+
+    def __init__(self, pts: list[FloatArray]) -> None:
+        self.pts = pts
+        self.length_m = _path_length(pts)
+        self._coverage: dict[tuple[WorkArea, float], float] = {}
+
+    def coverage(self, area: WorkArea, radius_m: float) -> float:
+        """Share (0..1) of ``area`` within ``radius_m`` (m) of the points."""
+        key = (area, radius_m)
+        if key not in self._coverage:
+            self._coverage[key] = area.path_coverage(np.asarray(self.pts), radius_m, quad_segs=4)
+        return self._coverage[key]
+
+
+@functools.lru_cache(maxsize=64)
+def _sweeps(
     region: Polygon,
-    start_local_m: FloatArray,
-    end_local_m: FloatArray,
-    lines_by_heading: list[list[FloatArray]],
-    cover: tuple[WorkArea, float, float] | None,
+    spacing_m: float,
+    side_headings_rad: tuple[float, ...],
     interleave: bool = False,
-) -> tuple[float, list[FloatArray]] | None:
-    """:func:`shortest_sweep`'s (trip length m, points) for one line order, or None."""
-    candidates: list[tuple[float, list[FloatArray]]] = []
-    for lines in lines_by_heading:
+) -> tuple[tuple[_Sweep, ...], ...]:
+    """For each direction tried (every degree and along the sides, in heading order, those
+    whose lines fit): its lines flown in either order, the first either way. What does
+    not depend on the launch and recovery points, remembered: missions launched from
+    many places over one area share it."""
+    headings = {math.radians(deg) for deg in range(180)}
+    headings.update(h % math.pi for h in side_headings_rad)
+    out = []
+    for h in sorted(headings):
+        lines = sweep_lines(region, h, spacing_m)
         if not lines:
             continue
-        best: tuple[float, list[FloatArray]] | None = None
+        variants = []
         for order in (lines, lines[::-1]):
             if interleave:
                 order = interleaved(order)
             for flip in (False, True):
-                pts = boustrophedon(order, flip)
-                # What the vehicle flies: launch -> first line, the lines, last -> recovery.
-                key = (
-                    float(np.hypot(*(pts[0] - start_local_m)))
-                    + _path_length(pts)
-                    + float(np.hypot(*(pts[-1] - end_local_m)))
-                )
-                if best is None or key < best[0] - 1e-9:
-                    best = (key, pts)
+                variants.append(_Sweep(boustrophedon(order, flip)))
+        out.append(tuple(variants))
+    return tuple(out)
+
+
+@functools.lru_cache(maxsize=64)
+def _reach(region: Polygon, area: WorkArea, radius_m: float) -> float:
+    """Share (0..1) of ``area`` within ``radius_m`` (m) of ``region``."""
+    return float(
+        region.buffer(radius_m, quad_segs=4).intersection(area.polygon).area / area.area_m2
+    )
+
+
+def _shortest(
+    region: Polygon,
+    start_local_m: FloatArray,
+    end_local_m: FloatArray,
+    sweeps: tuple[tuple[_Sweep, ...], ...],
+    cover: tuple[WorkArea, float, float] | None,
+) -> tuple[float, list[FloatArray]] | None:
+    """:func:`shortest_sweep`'s (trip length m, points) among ``sweeps``, or None."""
+    candidates: list[tuple[float, _Sweep]] = []
+    for variants in sweeps:
+        best: tuple[float, _Sweep] | None = None
+        for sweep in variants:
+            pts = sweep.pts
+            # What the vehicle flies: launch -> first line, the lines, last -> recovery.
+            key = (
+                float(np.hypot(*(pts[0] - start_local_m)))
+                + sweep.length_m
+                + float(np.hypot(*(pts[-1] - end_local_m)))
+            )
+            if best is None or key < best[0] - 1e-9:
+                best = (key, sweep)
         assert best is not None
         candidates.append(best)
     if not candidates:
@@ -186,19 +232,23 @@ def _shortest(
         ),
     )
     if cover is None:
-        return candidates[ranked[0]]
+        return _listed(candidates[ranked[0]])
     area, radius, share_needed = cover
     # No better than lines over the whole region can do (a clearance wider than r).
-    reach = region.buffer(radius, quad_segs=4).intersection(area.polygon).area / area.area_m2
-    share_needed = min(share_needed, reach - 0.01)
+    share_needed = min(share_needed, _reach(region, area, radius) - 0.01)
     best_cover = (-1.0, candidates[ranked[0]])
     for k in ranked:
-        share = area.path_coverage(np.asarray(candidates[k][1]), radius, quad_segs=4)
+        share = candidates[k][1].coverage(area, radius)
         if share >= share_needed:
-            return candidates[k]
+            return _listed(candidates[k])
         if share > best_cover[0]:
             best_cover = (share, candidates[k])
-    return best_cover[1]
+    return _listed(best_cover[1])
+
+
+def _listed(candidate: tuple[float, _Sweep]) -> tuple[float, list[FloatArray]]:
+    """(trip length m, a fresh list of the sweep's points)."""
+    return candidate[0], list(candidate[1].pts)
 
 
 def side_headings_rad(params: Params) -> list[float]:

@@ -219,6 +219,12 @@ class Guard:
         """True when the vehicle has flown the current list to its end."""
         return self.inner.completed
 
+    @property
+    def stalled(self) -> bool:
+        """True when the vehicle stopped flying the list by itself (a commander that can
+        tell; False for one that cannot)."""
+        return bool(getattr(self.inner, "stalled", False))
+
     def state_name(self) -> str:
         """The vehicle's state for the log."""
         return self.inner.state_name()

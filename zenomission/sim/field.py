@@ -128,20 +128,37 @@ class Field:
         """Concentration (percent) at one NED point: the scalar fast path of :meth:`value`."""
         total = 0.0
         dn0, de0 = self.drift_ne_mps[0] * t_s, self.drift_ne_mps[1] * t_s
-        for k in range(len(self.peaks_pct)):
-            dn = n_m - self.centres_ne_m[k, 0] - dn0
-            de = e_m - self.centres_ne_m[k, 1] - de0
-            h = self.headings_rad[k]
-            ch, sh = math.cos(h), math.sin(h)
-            u = (dn * ch + de * sh) / self.sigmas_m[k, 0]
-            v = (-dn * sh + de * ch) / self.sigmas_m[k, 1]
+        for cn, ce, ch, sh, s1, s2, peak in self._blobs:
+            dn = n_m - cn - dn0
+            de = e_m - ce - de0
+            u = (dn * ch + de * sh) / s1
+            v = (-dn * sh + de * ch) / s2
             q = u * u + v * v
             if q < 200.0:  # exp(-100) is nothing
-                total += self.peaks_pct[k] * math.exp(-0.5 * q)
+                total += peak * math.exp(-0.5 * q)
         for k, (_, _, peak, falloff) in enumerate(self.polygons):
             d = _signed_distance(self._edges[k], n_m - dn0, e_m - de0)
             total += peak / (1.0 + math.exp(max(-50.0, min(50.0, d / falloff))))
         return float(min(total, 100.0))
+
+    @cached_property
+    def _blobs(self) -> list[tuple[float, float, float, float, float, float, float]]:
+        """Each blob as plain floats for :meth:`value_at`: centre north, east (m), cosine and
+        sine of its heading, sigmas (m), peak (percent)."""
+        return [
+            (
+                float(c[0]),
+                float(c[1]),
+                math.cos(h),
+                math.sin(h),
+                float(s[0]),
+                float(s[1]),
+                float(p),
+            )
+            for c, h, s, p in zip(
+                self.centres_ne_m, self.headings_rad, self.sigmas_m, self.peaks_pct, strict=True
+            )
+        ]
 
     @cached_property
     def _edges(self) -> list[Edges]:

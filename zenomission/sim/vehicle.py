@@ -67,6 +67,9 @@ TRANSITIONS: dict[str, dict[State, State]] = {
 }
 
 
+_PI = math.pi
+_TWO_PI = 2 * math.pi
+
 #: A vehicle that stops at its waypoints reaches one within this (m), at this speed (m/s).
 STOP_RADIUS_M = 0.3
 CREEP_MPS = 0.05
@@ -214,47 +217,52 @@ class Vehicle:
 
     def advance(self, dt_s: float) -> None:
         """Integrate the motion over ``dt_s`` seconds (call with small steps, <= 0.1 s)."""
+        # Run for every step of every flight (the simulation's and the planner's model
+        # flights): locals, no attribute looked up twice.
         m = self.model
         target_speed = 0.0
         turn = 0.0
-        running = self.state is State.RUNNING and self.index < len(self.mission)
+        index = self.index
+        mission = self.mission
+        running = self.state is State.RUNNING and index < len(mission)
+        n, e, yaw, speed = self.n, self.e, self.yaw, self.speed
         if running:
-            tn, te, wp = self.mission[self.index]
-            rmax = self._rmax
+            tn, te, wp = mission[index]
             if self.stopping:
                 err, target_speed = self._to_rest_at(tn, te, wp.speed_mps)
             else:
-                err = math.atan2(te - self.e, tn - self.n) - self.yaw
-                err = (err + math.pi) % (2 * math.pi) - math.pi
+                err = math.atan2(te - e, tn - n) - yaw
+                err = (err + _PI) % _TWO_PI - _PI
                 c = math.cos(err)
                 target_speed = wp.speed_mps * c if c > 0 else 0.0
+            rmax = self._rmax
             turn = m.k_heading * err
             turn = rmax if turn > rmax else (-rmax if turn < -rmax else turn)
             dz = wp.depth_m - self.depth
             if dz:
                 step = m.vertical_speed_mps * dt_s
                 self.depth += step if dz > step else (-step if dz < -step else dz)
-        dv = target_speed - self.speed
+        dv = target_speed - speed
         amax = m.max_accel_mps2 * dt_s
-        self.speed += amax if dv > amax else (-amax if dv < -amax else dv)
+        speed += amax if dv > amax else (-amax if dv < -amax else dv)
         if turn:
-            self.yaw = (self.yaw + turn * dt_s + math.pi) % (2 * math.pi) - math.pi
-        if self.speed:
-            self.n += self.speed * math.cos(self.yaw) * dt_s
-            self.e += self.speed * math.sin(self.yaw) * dt_s
+            yaw = (yaw + turn * dt_s + _PI) % _TWO_PI - _PI
+        if speed:
+            n += speed * math.cos(yaw) * dt_s
+            e += speed * math.sin(yaw) * dt_s
         cn, ce = self.current_ne_mps
         if cn or ce:
-            self.n += cn * dt_s
-            self.e += ce * dt_s
+            n += cn * dt_s
+            e += ce * dt_s
+        self.n, self.e, self.yaw, self.speed = n, e, yaw, speed
         if running:
-            tn, te, _ = self.mission[self.index]
-            dn, de = tn - self.n, te - self.e
+            tn, te, _ = mission[index]
+            dn, de = tn - n, te - e
             accept = STOP_RADIUS_M if self.stopping else m.accept_radius_m
             if dn * dn + de * de <= accept * accept:
-                reached = self.index
-                self.index += 1
+                self.index = index + 1
                 if self.on_reached:
-                    self.on_reached(reached)
+                    self.on_reached(index)
                 if self.index >= len(self.mission):
                     old, self.state = self.state, State.COMPLETED
                     self.state_name = self.state.value
