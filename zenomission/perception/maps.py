@@ -110,7 +110,7 @@ class Maps:
                 np.arange(shape[0])[:, None] * self.cols + np.arange(shape[1])[None, :]
             ).ravel()
             self._offsets[shape] = offsets
-        idx = np.concatenate([base + offsets for base, _, _ in self._queue])
+        idx = (np.array([q[0] for q in self._queue])[:, None] + offsets).ravel()
         w = np.concatenate([st.ravel() for _, st, _ in self._queue])
         c = np.repeat([q[2] for q in self._queue], offsets.size)
         np.add.at(self.weight.reshape(-1), idx, w)
