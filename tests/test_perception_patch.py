@@ -187,3 +187,18 @@ def test_a_lagging_sensor_is_undone_before_the_contour_is_taken() -> None:
     assert raw is not None and fixed is not None
     true = truth(8.0, 8.0)
     assert iou(fixed.region_m, true) >= 0.9 > iou(raw.region_m, true) + 0.03
+
+
+def test_a_hint_of_thousands_of_slivers_keeps_its_largest() -> None:
+    """A vehicle that stood turning for minutes leaves a track enclosing thousands of
+    slivers: the estimate keeps the largest few (buffering them all exhausts the memory)."""
+    from shapely.geometry import MultiPolygon
+
+    from zenomission.perception.patch import MAX_HINT_PARTS, largest_parts
+
+    slivers = MultiPolygon([box(k, 0.0, k + 0.01 * (1 + k % 7), 0.1) for k in range(3000)])
+    kept = largest_parts(slivers)
+    assert len(kept.geoms) == MAX_HINT_PARTS
+    assert min(g.area for g in kept.geoms) == max(g.area for g in slivers.geoms)
+    one = box(0.0, 0.0, 1.0, 1.0)
+    assert largest_parts(one) is one

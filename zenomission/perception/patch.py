@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from shapely.geometry import Polygon
+from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from zenomission.geo import FloatArray
@@ -277,6 +277,22 @@ def drift_applies(
 #: loop; otherwise an arc that ends at the work area's border (gone out and back: its
 #: polygon holds next to nothing).
 LOOP_AREA_FRACTION = 0.3
+#: A tracker's hint of more pieces than this keeps its largest: a vehicle that stood
+#: turning for minutes leaves a track that encloses thousands of slivers, and buffering
+#: them all exhausts the memory.
+MAX_HINT_PARTS = 20
+
+
+def largest_parts(region: BaseGeometry, most: int = MAX_HINT_PARTS) -> BaseGeometry:
+    """``region`` (m) as it is, or, if it has more than ``most`` pieces, its ``most``
+    largest by area."""
+    parts = list(getattr(region, "geoms", [region]))
+    if len(parts) <= most:
+        return region
+    polygons = [g for g in parts if isinstance(g, Polygon)]
+    return MultiPolygon(sorted(polygons, key=lambda g: -g.area)[:most])
+
+
 #: An arc is closed by the border when both its ends are this near it (m).
 BORDER_M = 2 * MAX_SHIFT_M
 #: An arc's region is opened by this much (m): thinner slivers go.
@@ -394,6 +410,7 @@ def estimate_patch(
     r = np.asarray(readings, dtype=float)
     if len(r) == 0:
         return None
+    hint = largest_parts(hint)
     peak = float(r[:, 3].max())
     r = unlagged(r, lag_s)
     closed = completed if closed is None else closed
