@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import pytest
@@ -94,3 +95,34 @@ def test_the_real_water_families_are_what_they_say_and_fly(tmp_path: Path, famil
         # A navigation bias is invisible to the planner: the vehicle is that much deeper.
         assert doc["score"]["max_intrusion_m"] <= 1.0 + math.hypot(*scen.nav.bias_ne_m)
         assert doc["patches"] and doc["score"]["patches"][0]["iou"] >= 0.5
+
+
+def _dies_on(params: str, scenario: str, tracker: str, exploration: str | None) -> dict[str, str]:
+    """A mission whose process is killed: always for a scenario named 'kills', the first
+    time for one named 'flaky' (a marker file next to it says it was tried)."""
+    path = Path(scenario)
+    if path.name == "kills":
+        os._exit(9)
+    if path.name == "flaky":
+        marker = path.with_suffix(".tried")
+        if not marker.exists():
+            marker.write_text("1")
+            os._exit(9)
+    return {"scenario": path.name}
+
+
+def test_a_process_killed_mid_run_has_its_missions_run_again(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The system kills a process (out of memory): the missions not done run again; a
+    mission that kills every process it runs in is named, with what was done."""
+    from zenomission.bench import execute
+    from zenomission.errors import ZenoError
+
+    monkeypatch.setattr(execute, "run_mission", _dies_on)
+    jobs = [("p", str(tmp_path / name), "robust", None) for name in ("a", "flaky", "b", "c")]
+    rows = execute.run_local(jobs, 2)
+    assert [r["scenario"] for r in rows] == ["a", "flaky", "b", "c"]
+    jobs.insert(2, ("p", str(tmp_path / "kills"), "robust", None))
+    with pytest.raises(ZenoError, match=r"kills \(robust\): the process running this mission died"):
+        execute.run_local(jobs, 2)

@@ -14,6 +14,7 @@ import socket
 import tempfile
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
 from urllib.parse import urlsplit
@@ -26,22 +27,41 @@ Row = dict[str, Any]
 #: Called with (job index, row) as each mission's result arrives.
 OnResult = Callable[[int, Row], None]
 
+#: A local pool broken by a process that died is started again this many times.
+LOCAL_RESTARTS = 2
 #: How long a scheduler has to answer, and a cluster to show its first worker (s).
 CONNECT_TIMEOUT_S = 5.0
 WORKERS_TIMEOUT_S = 60.0
 
 
 def run_local(jobs: Sequence[Job], workers: int, on_result: OnResult | None = None) -> list[Row]:
-    """Run the jobs on ``workers`` local processes; rows in job order."""
-    rows: list[Row] = [{}] * len(jobs)
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(run_mission, *job): k for k, job in enumerate(jobs)}
-        for fut in as_completed(futures):
-            k = futures[fut]
-            rows[k] = fut.result()
-            if on_result is not None:
-                on_result(k, rows[k])
-    return rows
+    """Run the jobs on ``workers`` local processes; rows in job order.
+
+    A process that dies (killed by the system: out of memory) breaks the pool: the
+    missions not done are run again in a new one, up to LOCAL_RESTARTS times, the last
+    time one at a time, so that a mission that kills every process it runs in is named.
+    """
+    rows: list[Row | None] = [None] * len(jobs)
+    left = list(range(len(jobs)))
+    for attempt in range(LOCAL_RESTARTS + 1):
+        processes = workers if attempt < LOCAL_RESTARTS else 1
+        try:
+            with ProcessPoolExecutor(max_workers=processes) as pool:
+                futures = {pool.submit(run_mission, *jobs[k]): k for k in left}
+                for fut in as_completed(futures):
+                    k = futures[fut]
+                    row = rows[k] = fut.result()
+                    if on_result is not None:
+                        on_result(k, row)
+            return [row for row in rows if row is not None]
+        except BrokenProcessPool:
+            left = [k for k in left if rows[k] is None]
+    k = left[0]
+    raise ZenoError(
+        f"{jobs[k][1]} ({jobs[k][2]}): the process running this mission died "
+        f"{LOCAL_RESTARTS + 1} times (killed by the system: out of memory?); "
+        f"{len(jobs) - len(left)} of {len(jobs)} missions were done"
+    )
 
 
 def _texts(job: Job) -> tuple[str, str, str, str, str, str | None]:
