@@ -198,7 +198,8 @@ class FastFrame:
     frame: LocalFrame
 
     @cached_property
-    def _topocentric(self) -> Transformer:
+    def _transformer(self) -> Transformer:
+        """The pipeline geodetic -> ENU at the frame's origin, looked up once."""
         return _topocentric(*self.frame.origin_ll_deg, 0.0)
 
     @cached_property
@@ -210,14 +211,14 @@ class FastFrame:
 
     def ll2ned(self, lat_deg: float, lon_deg: float) -> tuple[float, float]:
         """Geodetic (deg) -> NED north, east (m) on the ellipsoid surface."""
-        e, n, _ = self._topocentric.transform(lat_deg, lon_deg, 0.0)
+        e, n, _ = self._transformer.transform(lat_deg, lon_deg, 0.0)
         return n, e
 
     def ned2ll(self, n_m: float, e_m: float) -> tuple[float, float]:
         """NED north, east (m) of a surface point -> geodetic lat, lon (deg)."""
         up = -(n_m * n_m + e_m * e_m) / (2 * _MEAN_RADIUS_M)
         # The enum, not its name: pyproj parses a string direction on every call.
-        lat, lon, _ = self._topocentric.transform(
+        lat, lon, _ = self._transformer.transform(
             e_m, n_m, up, direction=TransformDirection.INVERSE
         )
         return lat, (lon + 180.0) % 360.0 - 180.0
