@@ -246,5 +246,5 @@ class Guard:
         return self.inner.notice_s()
 
     def __getattr__(self, name: str) -> Any:
-        # What only one kind of commander has (the sequencer's ``stalled``, ...).
+        # What only one kind of commander has (the ArduPilot commander's ``vehicle``, ...).
         return getattr(self.inner, name)

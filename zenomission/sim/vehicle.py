@@ -90,7 +90,7 @@ class VehicleModel:
 
 def wrap_pi(angle_rad: float) -> float:
     """Angle wrapped to [-pi, pi)."""
-    return (angle_rad + math.pi) % (2 * math.pi) - math.pi
+    return (angle_rad + _PI) % _TWO_PI - _PI
 
 
 class Vehicle:
@@ -207,7 +207,7 @@ class Vehicle:
         ground = speed_mps if speed_mps < ground else ground
         cn, ce = self.current_ne_mps
         wn, we = ground * bn / d - cn, ground * be / d - ce
-        err = (math.atan2(we, wn) - self.yaw + math.pi) % (2 * math.pi) - math.pi
+        err = (math.atan2(we, wn) - self.yaw + _PI) % _TWO_PI - _PI
         c = math.cos(err)
         speed = math.hypot(wn, we) * c if c > 0 else 0.0
         side = abs(math.sin(err))
