@@ -89,11 +89,13 @@ def test_the_real_water_families_are_what_they_say_and_fly(tmp_path: Path, famil
     # tells the planner, scored on the true path.
     doc = summary(simulate(told(lake, scen, 600), scen, RobustTracker(), max_time_s=600))
     assert doc["finished"] and doc["duration_s"] <= 600.0
-    assert doc["score"]["final_distance_to_recovery_m"] <= 3.0
+    # Home where it believes the recovery point is: a navigation bias away from it.
+    assert doc["score"]["final_distance_to_recovery_m"] <= 3.0 + math.hypot(*scen.nav.bias_ne_m)
     assert doc["score"]["max_outside_m"] <= 0.5
     if doc["circumnavigation"]["completed"]:
-        # A navigation bias is invisible to the planner: the vehicle is that much deeper.
-        assert doc["score"]["max_intrusion_m"] <= 1.0 + math.hypot(*scen.nav.bias_ne_m)
+        # A navigation bias is invisible to the planner, and harmless: the vehicle steers by
+        # the position it reports, so the field the planner maps moves with its track.
+        assert doc["score"]["max_intrusion_m"] <= 1.0
         assert doc["patches"] and doc["score"]["patches"][0]["iou"] >= 0.5
 
 

@@ -8,7 +8,14 @@ import math
 import pytest
 
 from zenomission.mission import Waypoint
-from zenomission.sim.vehicle import TRANSITIONS, CommandRefused, State, Vehicle, VehicleModel
+from zenomission.sim.vehicle import (
+    STOP_RADIUS_M,
+    TRANSITIONS,
+    CommandRefused,
+    State,
+    Vehicle,
+    VehicleModel,
+)
 
 
 def _flat(lat: float, lon: float) -> tuple[float, float]:
@@ -91,6 +98,25 @@ def test_flies_to_the_waypoints_and_completes() -> None:
     assert math.degrees(max_turn) <= 20.0 + 1e-6
     # 40 m at 0.5 m/s is 80 s; turning on the spot and accelerating cost a little more.
     assert 80 < t < 110
+
+
+@pytest.mark.parametrize("stops", [False, True])
+def test_the_vehicle_steers_by_its_own_estimate_of_where_it_is(stops: bool) -> None:
+    """An autopilot flies its waypoints by its own navigation: one that believes itself
+    2 m north and 1 m west of where it is ends that far south and east of the waypoint."""
+    model = VehicleModel(stop_at_waypoints=stops)
+    v = Vehicle(_flat, 0.0, 0.0, model=model)
+    v.nav_dn_m, v.nav_de_m = 2.0, -1.0
+    v.upload([Waypoint(20.0, 10.0, speed_mps=0.5)])
+    v.start()
+    for _ in range(3000):
+        if v.state is not State.RUNNING:
+            break
+        v.advance(0.1)
+    assert v.state is State.COMPLETED
+    accept = STOP_RADIUS_M if stops else model.accept_radius_m
+    assert math.hypot(v.n + 2.0 - 20.0, v.e - 1.0 - 10.0) <= accept + 1e-9
+    assert math.hypot(v.n - 18.0, v.e - 11.0) <= accept + 1e-9
 
 
 def _fly(v: Vehicle, limit_s: float = 600.0) -> tuple[float, list[float]]:

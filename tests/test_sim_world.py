@@ -9,6 +9,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -170,6 +171,12 @@ def test_simulate_logs_the_true_path_and_what_the_planner_was_told(tmp_path: Pat
     assert len(told) == len(true) > 0
     offset = (told - true)[10:]
     assert np.allclose(offset.mean(axis=0), (2.0, -1.0), atol=0.1)
+    # The vehicle steers by what it reports: its hold point is reached in the reported
+    # frame, so the true end is the bias away from it.
+    assert result.planner is not None and result.planner.phase == "done"
+    hold = result.planner.area.to_local(params.recovery_ll_deg)
+    end_told = result.planner.area.frame.ned2local(*told[-1])
+    assert math.dist(end_told, hold) <= 2.0
     lines = list(result.log_lines())
     first = json.loads(lines[5])
     assert {"lat", "lon", "nav_lat", "nav_lon"} <= set(first)
@@ -188,6 +195,8 @@ def test_the_served_stub_reports_the_erroneous_position_and_samples_the_true_one
     clock.advance_to(1.0, lambda: told.append(clock.reported_ne_m), lambda c: None)
     v = clock.vehicle
     assert told and all(math.isclose(n - v.n, 3.0) and e == v.e for n, e in told)
+    # It steers by that same estimate (the bias and the walk; the fixes' noise aside).
+    assert (v.nav_dn_m, v.nav_de_m) == (3.0, 0.0)
 
 
 def test_a_concave_patch_scenario_runs_from_the_cli(tmp_path: Path) -> None:
@@ -207,6 +216,20 @@ def test_a_concave_patch_scenario_runs_from_the_cli(tmp_path: Path) -> None:
     assert "Traceback" not in proc.stderr
     records = [json.loads(line) for line in log.read_text().splitlines()]
     assert records and all("nav_lat" in r for r in records[1:])
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_noisy_sensor_still_keeps_the_vehicle_out_of_the_patch(seed: int) -> None:
+    """Readings 5 % of full scale noisy (the bench's noise5 family): the field model is
+    fitted to a longer stretch of the contour, so its curvature does not follow the noise
+    into the patch (0.33 m and 0.14 m deep; 1.17 m and 1.11 m with the usual 12 m)."""
+    params = _small()
+    scen, _ = require_scenario(ROOT / "tests/data/small/round.yaml")
+    noisy = dataclasses.replace(scen, std_perc=0.05)
+    doc = summary(simulate(params, noisy, RobustTracker(), seed=seed))
+    sc = doc["score"]
+    assert doc["circumnavigation"]["completed"] and sc["contour_coverage"] >= 0.95
+    assert sc["max_intrusion_m"] <= 0.6
 
 
 def test_the_planner_told_the_sensor_lag_places_readings_where_the_water_was() -> None:

@@ -77,6 +77,8 @@ BACK_INSIDE_M = 1.5
 #: wide clearance for a vehicle that overshoots (a boat) gets its hold point further in.
 HOLD_INSIDE_M = 0.3
 HOLD_INSIDE_FRACTION = 0.3
+#: ... and this fraction of ``nav_uncertainty_m`` inside (the vehicle's own error).
+HOLD_INSIDE_NAV_FRACTION = 0.5
 #: Heading home on a time budget: the way home is taken as RETURN_DETOUR x the straight
 #: distance (routes round patches and along the clearance), plus RETURN_RESERVE_S (s).
 RETURN_DETOUR = 1.4
@@ -1193,7 +1195,10 @@ class Planner:
         pts = first + [(float(p[0]), float(p[1])) for p in path[1:]]
         # A recovery point on the border (WP0 by default, a vertex) is held just inside it:
         # a vehicle holding position there would wander outside by its own jitter.
-        inside = min(clearance, max(HOLD_INSIDE_M, HOLD_INSIDE_FRACTION * clearance))
+        # A vehicle steering by a wrong position holds where it believes the point is: half
+        # the navigation uncertainty further in keeps it inside but for the worst errors.
+        nav_m = HOLD_INSIDE_NAV_FRACTION * self.params.nav_uncertainty_m
+        inside = min(clearance, max(HOLD_INSIDE_M, HOLD_INSIDE_FRACTION * clearance, nav_m))
         hold = into(self.area.inner(inside), np.asarray(rec, dtype=float))
         hold_pt = (float(hold[0]), float(hold[1]))
         if math.dist(pts[-1], hold_pt) > 0.01:

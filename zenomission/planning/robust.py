@@ -202,7 +202,8 @@ class RobustTracker:
     #: (a m, b m, filtered reading percent, travelled m) at each evaluation, for the
     #: local model of the field.
     samples: list[tuple[float, float, float, float]] = field(default_factory=list)
-    #: The field model is fitted to the samples of the last model_m of track.
+    #: The field model is fitted to the samples of the last model_m of track (longer for a
+    #: noisy sensor, see _field_model).
     model_m: float = 12.0
 
     def _level(self, planner: Planner) -> float:
@@ -390,7 +391,9 @@ class RobustTracker:
 
     def _field_model(self, planner: Planner) -> tuple[np.ndarray, float, float] | None:
         """A local model of the field: log c as a quadratic in Local (a, b), fitted to the
-        filtered readings of the last ``model_m`` of track (recent ones weigh more), as
+        filtered readings of the last ``model_m`` of track (recent ones weigh more; times the
+        readings' noise in percent when it is above 1 %: a noisy sensor's model needs a
+        longer stretch of the contour to pin its curvature down), as
         (coefficients of 1, x, y, x^2, xy, y^2 in metres about the origin returned, a0, b0).
         A Gaussian blob's log is exactly quadratic, so its level sets (ellipses) are
         predicted whole from a part; any other patch is predicted locally. None when the
@@ -398,16 +401,15 @@ class RobustTracker:
         if len(self.samples) < 12:
             return None
         run_now = self.samples[-1][3]
-        pts = np.asarray(
-            [q for q in self.samples if run_now - q[3] <= self.model_m and q[2] >= 5.0]
-        )
+        span = self.model_m * max(1.0, planner.noise_pct)
+        pts = np.asarray([q for q in self.samples if run_now - q[3] <= span and q[2] >= 5.0])
         if len(pts) < 12 or run_now - pts[0, 3] < 3.0:
             return None
         a0, b0 = float(pts[-1, 0]), float(pts[-1, 1])
         x, y = pts[:, 0] - a0, pts[:, 1] - b0
         z = np.log(pts[:, 2])
         design = np.column_stack([np.ones_like(x), x, y, x * x, x * y, y * y])
-        weight = np.exp(-(run_now - pts[:, 3]) / (0.5 * self.model_m))
+        weight = np.exp(-(run_now - pts[:, 3]) / (0.5 * span))
         wd = design * weight[:, None]
         ridge = np.diag([0.0, 0.0, 0.0, 1e-3, 1e-3, 1e-3]) * weight.sum()
         try:

@@ -37,6 +37,8 @@ class StubClock:
         n0, e0 = self.fast.ll2ned(*self.home_ll_deg)
         self.vehicle = Vehicle(self.fast.ll2ned, n0, e0, model=vehicle_model(params))
         self.vehicle.current_ne_mps = scenario.current_ne_mps
+        if scenario.nav.active:  # steering by its own estimate from the start
+            self.vehicle.nav_dn_m, self.vehicle.nav_de_m = scenario.nav.bias_ne_m
         self.sensor = Sensor.for_scenario(
             Field.from_scenario(scenario, self.fast),
             scenario,
@@ -82,6 +84,7 @@ class StubClock:
                 if self._nav_error is not None:
                     dn, de = self._nav_error.offset_ne_m(self.t_s)
                     self.reported_ne_m = (v.n + dn, v.e + de)
+                    v.nav_dn_m, v.nav_de_m = self._nav_error.steering_ne_m
                 on_nav()
             if t_sen <= t_nav:
                 self._sen_k += 1

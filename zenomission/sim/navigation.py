@@ -4,6 +4,11 @@ Reported position = true position + ``bias_m`` (a constant offset north, east: t
 trial's GPS offset) + a random walk (each step ``walk_m_per_sqrt_s * sqrt(dt)`` per axis:
 dead reckoning under water) + white noise (``noise_std_m`` per axis, fresh on each fix).
 Drawn from the run's own generator, so the same seed gives the same errors.
+
+The vehicle steers by its own estimate, as an autopilot does: it is wrong by the bias
+and the walk (:attr:`NavErrorModel.steering_ne_m`), so a GPS offset moves the vehicle's
+whole track against the plan. The white noise is on the fixes it reports only (an
+autopilot's estimate is smoother than its fixes).
 """
 
 from __future__ import annotations
@@ -28,6 +33,9 @@ class NavErrorModel:
         self._walk_e = 0.0
         self._t_s: float | None = None
         self._normals: list[float] = []
+        #: The slow part of the error (m north, east: the bias and the walk) as of the
+        #: last fix: the error of the position the vehicle steers by.
+        self.steering_ne_m = (error.bias_ne_m[0], error.bias_ne_m[1])
 
     def _normal(self) -> float:
         """One standard normal draw (drawn in blocks: the same stream for the same seed)."""
@@ -47,6 +55,7 @@ class NavErrorModel:
         self._t_s = t_s
         dn = err.bias_ne_m[0] + self._walk_n
         de = err.bias_ne_m[1] + self._walk_e
+        self.steering_ne_m = (dn, de)
         if err.noise_std_m > 0:
             dn += self._normal() * err.noise_std_m
             de += self._normal() * err.noise_std_m

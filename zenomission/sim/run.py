@@ -73,6 +73,8 @@ def simulate(
         yaw0 = math.atan2(e1 - e0, n1 - n0)
     vehicle = Vehicle(fast.ll2ned, n0, e0, yaw_rad=yaw0, model=vehicle_model(params))
     vehicle.current_ne_mps = scenario.current_ne_mps
+    if scenario.nav.active:  # steering by its own estimate from the start
+        vehicle.nav_dn_m, vehicle.nav_de_m = scenario.nav.bias_ne_m
     moving_water = scenario.current_ne_mps != (0.0, 0.0)
     world = Field.from_scenario(scenario, fast)
     # Each kind of draw has its own generator, so that adding one leaves the others alone.
@@ -141,6 +143,7 @@ def simulate(
                     if nav_error is not None:
                         dn, de = nav_error.offset_ne_m(t)
                         pn, pe = pn + dn, pe + de
+                        vehicle.nav_dn_m, vehicle.nav_de_m = nav_error.steering_ne_m
                         told = (pn, pe)
                     lat, lon = ned2ll(pn, pe)
                     speed, course = vehicle.speed, None

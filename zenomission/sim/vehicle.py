@@ -122,6 +122,11 @@ class Vehicle:
         self.on_state: Callable[[State, State], None] | None = None
         #: The water's current (m/s north, east).
         self.current_ne_mps: tuple[float, float] = (0.0, 0.0)
+        #: The error (m north, east) of the vehicle's own navigation: it steers for its
+        #: waypoints as if it were this far from where it is, as an autopilot steers by
+        #: its own estimate (a GPS offset moves its whole track with it).
+        self.nav_dn_m = 0.0
+        self.nav_de_m = 0.0
 
     # --- the mission manager ------------------------------------------------------
     def _go(self, command: str) -> None:
@@ -228,6 +233,9 @@ class Vehicle:
         n, e, yaw, speed = self.n, self.e, self.yaw, self.speed
         if running:
             tn, te, wp = mission[index]
+            # Where the waypoint is for a vehicle that thinks it is nav_d* from the truth.
+            tn -= self.nav_dn_m
+            te -= self.nav_de_m
             if self.stopping:
                 err, target_speed = self._to_rest_at(tn, te, wp.speed_mps)
             else:
@@ -256,7 +264,6 @@ class Vehicle:
             e += ce * dt_s
         self.n, self.e, self.yaw, self.speed = n, e, yaw, speed
         if running:
-            tn, te, _ = mission[index]
             dn, de = tn - n, te - e
             accept = STOP_RADIUS_M if self.stopping else m.accept_radius_m
             if dn * dn + de * de <= accept * accept:
