@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import itertools
 import math
+from pathlib import Path
 
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LineString, Point
 
-from zenomission.params import Params
+from zenomission.bench.families import write_suite
+from zenomission.bench.runner import BASE_TIME_S, TIME_PER_M2_S, told
+from zenomission.params import Params, load_params
 from zenomission.perception.patch import PatchEstimate
 from zenomission.planning.planner import Planner
 from zenomission.planning.robust import (
@@ -21,6 +24,9 @@ from zenomission.planning.robust import (
     sliding_turn_rate,
 )
 from zenomission.route import Router
+from zenomission.sim.run import simulate
+from zenomission.sim.scenario import require_scenario
+from zenomission.sim.score import summary
 
 LAW = {"level": 50.0, "omega_max": 0.35, "gamma": 0.2, "delta": 5.0, "eps": 1.0}
 
@@ -307,3 +313,21 @@ def test_a_vehicle_that_reports_no_speed_still_closes_its_loop(lake: Params) -> 
     assert not planner.speed_reported
     assert done is not None and done[1].completed
     assert 2 * math.pi * radius / speed - 10 < done[0] - 100.0 < 2 * math.pi * radius / speed + 20
+
+
+def test_where_a_filament_joins_the_body_the_vehicle_turns_away_in_time(tmp_path: Path) -> None:
+    """The bench's lake polygon_6: going round the filament, the level turns sharply where
+    it joins the body, which the field model (fitted along the filament) does not foresee.
+    Readings climbing past the level as if heading in give way to the law's turn at once:
+    0.69 m deep, 4.2 m while the model's stretch was flown on until halfway to soglia."""
+    pairs = write_suite(tmp_path, ("polygon",), seeds=7)
+    params_path, scen_path = next(
+        (p, s) for p, s in pairs if p.name.startswith("lake") and s.stem == "polygon_6"
+    )
+    lake = load_params(params_path).params
+    assert lake is not None
+    scen, _ = require_scenario(scen_path)
+    limit = BASE_TIME_S + TIME_PER_M2_S * lake.area.area_m2
+    doc = summary(simulate(told(lake, scen, limit), scen, RobustTracker(), max_time_s=limit))
+    assert doc["circumnavigation"]["completed"] and doc["finished"]
+    assert doc["score"]["max_intrusion_m"] <= 1.0

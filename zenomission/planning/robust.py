@@ -14,6 +14,11 @@ commands (1.5 m and 3 m ahead). The tracked level is ``level_fraction`` x soglia
 that the path runs outside the soglia contour by a standoff that absorbs sensor noise
 and the vehicle's turning radius (v / omega_max = 1.4 m for Zeno).
 
+Going round, the stretches follow a local model of the field (see ``_field_model``);
+where the readings climb past the level as if the vehicle were heading into the patch (a
+concave corner of the level the model did not foresee), the law's turn away replaces
+the stretch at once.
+
 Two guards keep the vehicle out of the patch where the law alone reacts late: when the
 law turns away as hard as it can, the waypoints lie on an arc twice as tight (the
 vehicle slows down as it turns, and goes less deep); and a reading at or above soglia
@@ -158,6 +163,11 @@ class RobustTracker:
     #: or the heading strays this much (rad) from the contour.
     level_band: float = 0.12
     heading_band_rad: float = math.radians(15.0)
+    #: A model stretch gives way to the law's turn away at once when the reading is this
+    #: fraction of the way from the level to soglia and rises at least this fraction of
+    #: the rate of heading straight into the patch (0.5: heading in at 30 deg or more).
+    rising_fraction: float = 0.25
+    rising_rate_fraction: float = 0.5
     #: A stretch's waypoints keep within this (m) of the predicted level.
     simplify_m: float = 0.15
     #: (points flown now, Local m, from where the vehicle was; turn rate; escape)
@@ -169,6 +179,8 @@ class RobustTracker:
     #: delivered it): what the link's cost took is not time spent flying it.
     flying_t: float | None = None
     plan_escape: bool = False
+    #: The next stretch is the law's turn away, not the model's (see _replace_due).
+    law_next: bool = False
     plan_model: bool = False
     omegas: list[float] = field(default_factory=list)
     escape_speed_fraction: float = 0.5
@@ -247,6 +259,7 @@ class RobustTracker:
         self.loop = []
         self.plan_pts = None
         self.plan_k = 0
+        self.law_next = False
         self.omegas = []
         self.gradient_pct_m = 8.0
         self.samples = []
@@ -351,7 +364,8 @@ class RobustTracker:
                     return self._planned(planner, pts, 0.0, True, phase)
         escape = omega * self.direction <= -self.omega_max_rps * 0.999
         heading = planner.yaw_local_rad
-        if self.start is not None and self.squeezing_at is None:
+        law_next, self.law_next = self.law_next, False
+        if self.start is not None and self.squeezing_at is None and not law_next:
             # Going round: the predicted contour, a stretch long enough for the link.
             escape = False
             distances = self._stretch_m(planner)
@@ -579,6 +593,18 @@ class RobustTracker:
             return drift > self.drift_fraction * self.omega_max_rps and since >= self._gap_s(
                 planner
             )
+        escape = omega * self.direction <= -self.omega_max_rps * 0.999
+        if (
+            escape
+            and c > level + self.rising_fraction * (soglia - level)
+            and c_dot > self.rising_rate_fraction * speed * self.gradient_pct_m
+            and since >= 1.0
+        ):
+            # Past the level and rising as if heading into the patch (a concave corner of
+            # the level, where a filament joins the body, which the model cannot see
+            # coming): the law's hard turn away now, not another model stretch later.
+            self.law_next = True
+            return True
         # A new stretch rejoins the level over lead_m: judge it by the reading's trend
         # until it had time to, since every replacement stops Zeno for a round trip or more.
         settled = since >= max(2.0, self.lead_m / speed)
