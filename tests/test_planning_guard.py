@@ -114,6 +114,18 @@ def test_a_fast_vehicle_is_kept_inside_by_insetting_the_patterns_for_its_corners
     assert not any(e.startswith("corners at") for _, e in slow.event_list)
 
 
+def test_a_fast_vehicle_with_a_wrong_gps_is_kept_inside_by_its_navigation_uncertainty() -> None:
+    """The same boat, its GPS 1.8 m off (the vehicle steers by it): the patterns are flown
+    by the model where the vehicle believes it is, so its corners must stay inside the area
+    shrunk by the navigation uncertainty it is told."""
+    small = load_params(ROOT / "tests/data/small/small.yaml").params
+    assert small is not None
+    scen, _ = require_scenario(ROOT / "tests/data/small/biased.yaml")
+    boat = dataclasses.replace(small, speed_mps=1.5, nav_uncertainty_m=2.0)
+    doc = summary(simulate(boat, scen, RobustTracker(), max_time_s=900))
+    assert doc["finished"] and doc["score"]["max_outside_m"] <= 0.5
+
+
 @pytest.mark.parametrize("scenario", ["round", "border"])
 def test_the_faithful_tracker_guarded_stays_in_the_area(scenario: str) -> None:
     """The seed tracker explores through the vertices and reverses at the border, as the

@@ -73,8 +73,11 @@ def excursion_leg_m(
     current_mps: tuple[float, float] = (0.0, 0.0),
     start_speed_mps: float = 0.0,
     steered: bool = False,
+    inset_m: float = 0.0,
 ) -> tuple[float, int]:
-    """How far (m) outside ``area`` the stub's vehicle model goes flying these Local points
+    """How far (m) outside ``area`` (shrunk by ``inset_m``, m: the vehicle's own navigation
+    error, when the model's track is where the vehicle believes it is) the stub's vehicle
+    model goes flying these Local points
     (m) at ``speed_mps`` (one speed, or one per point) from ``start_local_m``, heading
     ``yaw_local_rad``, in water moving at ``current_mps`` (Local m/s), moving at
     ``start_speed_mps`` (m/s) to begin with, as a ``steered`` stretch or a mission (0 if it
@@ -94,6 +97,7 @@ def excursion_leg_m(
         (float(current_mps[0]), float(current_mps[1])),
         float(start_speed_mps),
         bool(steered),
+        float(inset_m),
     )
 
 
@@ -109,6 +113,7 @@ def _excursion_m(
     current_mps: tuple[float, float],
     start_speed_mps: float,
     steered: bool,
+    inset_m: float = 0.0,
 ) -> tuple[float, int]:
     """:func:`excursion_leg_m` on hashable arguments, remembered: a bench or a sweep checks the
     same first pattern from the same few launch points many times over."""
@@ -138,13 +143,14 @@ def _excursion_m(
     if not track:
         return 0.0, 0
     xy = np.asarray(track)
-    inside = shapely.contains_xy(area.polygon, xy[:, 0], xy[:, 1])
+    zone = area.inner(inset_m) if inset_m > 0 else area.polygon
+    inside = shapely.contains_xy(zone, xy[:, 0], xy[:, 1])
     if not inside.any():
         return 0.0, 0
     first_in = int(np.argmax(inside))
     out = np.flatnonzero(~inside[first_in:]) + first_in
     if not len(out):
         return 0.0, 0
-    d = shapely.distance(area.polygon, shapely.points(xy[out, 0], xy[out, 1]))
+    d = shapely.distance(zone, shapely.points(xy[out, 0], xy[out, 1]))
     worst = int(np.argmax(d))
     return float(d[worst]), legs[int(out[worst])]

@@ -938,6 +938,9 @@ class Planner:
                 model,
                 current_mps=self.current_local_mps() if self.leg_step_m() else (0.0, 0.0),
                 start_speed_mps=self.nav.speed_mps if self.nav is not None else 0.0,
+                # The vehicle flies the pattern where it believes it is: its own error
+                # must fit inside the area too.
+                inset_m=self.params.nav_uncertainty_m,
             )
             if out <= KEEP_INSIDE_TOLERANCE_M:
                 break
