@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
@@ -141,6 +142,25 @@ def test_the_faithful_tracker_guarded_stays_in_the_area(scenario: str) -> None:
         e.startswith("guard: flown as asked, the vehicle would leave the area by")
         for _, e in result.event_list
     )
+
+
+def test_the_faithful_tracker_guarded_stays_in_the_area_with_a_wrong_gps(tmp_path: Path) -> None:
+    """The bench's lake nav_4 (GPS 1.6 m off, the vehicle steering by it), the planner told
+    the navigation uncertainty: the guard's model flights keep half of it inside the area
+    (flown against the area itself, the vehicle went 1.17 m outside)."""
+    from zenomission.bench.families import write_suite
+    from zenomission.bench.runner import BASE_TIME_S, TIME_PER_M2_S, told
+
+    pairs = write_suite(tmp_path, ("nav",), seeds=7)
+    params_path, scen_path = next(
+        (p, s) for p, s in pairs if p.name.startswith("lake") and s.stem == "nav_4"
+    )
+    lake = load_params(params_path).params
+    assert lake is not None
+    scen, _ = require_scenario(scen_path)
+    limit = BASE_TIME_S + TIME_PER_M2_S * lake.area.area_m2
+    doc = summary(simulate(told(lake, scen, limit), scen, SeedTracker(), max_time_s=limit))
+    assert doc["score"]["max_outside_m"] <= 0.5, doc["score"]
 
 
 def test_a_u_turn_at_speed_near_the_border_is_slowed_not_moved_in(tmp_path) -> None:  # type: ignore[no-untyped-def]

@@ -15,8 +15,10 @@ list with the stubs' vehicle model first; if that flight leaves the area by more
 speed near the border), the first leg is flown slower (``TURN_SLOWDOWNS``); otherwise,
 or if that is not enough, the waypoints near the border are moved that much further in
 (and logged: ``guard: flown as asked, the vehicle would leave the area by X m: ...``),
-up to ``MODEL_TRIES`` times. The guard sits in the command path, not in a tracker, so
-that no tracker can bypass it.
+up to ``MODEL_TRIES`` times. The vehicle flies a list where it believes it is, so with
+``nav_m`` (m, part of the navigation uncertainty the planner is told) the model's flight
+must stay that far inside the area. The guard sits in the command path, not in a
+tracker, so that no tracker can bypass it.
 """
 
 from __future__ import annotations
@@ -84,6 +86,7 @@ class Guard:
         state: Callable[[], VehicleState | None] | None = None,
         model: VehicleModel | None = None,
         inset_m: float = 0.0,
+        nav_m: float = 0.0,
     ) -> None:
         self.inner = inner
         self.area = area
@@ -93,6 +96,9 @@ class Guard:
         self.log = log
         self.state = state
         self.model = model
+        #: The model flies a list where the vehicle believes it is: it must stay this far
+        #: (m, the vehicle's own navigation error) inside the area.
+        self.nav_m = nav_m
         #: Waypoints clamped so far.
         self.clamped = 0
 
@@ -133,6 +139,7 @@ class Guard:
             current_mps=current,
             start_speed_mps=speed,
             steered=steer,
+            inset_m=self.nav_m,
         )
 
     def _kept_in(self, waypoints: tuple[Waypoint, ...], steer: bool) -> tuple[Waypoint, ...]:
