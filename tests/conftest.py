@@ -157,3 +157,24 @@ def phases_of(records: list[dict[str, Any]]) -> list[str]:
         if not out or out[-1] != r["phase"]:
             out.append(r["phase"])
     return out
+
+
+def bench_summary(folder: Path, family: str, area: str, stem: str, tracker: Any) -> dict[str, Any]:
+    """The summary of one bench mission (``family`` generated into ``folder``, 7 seeds; the
+    ``area`` parameter file, scenario ``stem``), flown by ``tracker`` as the bench flies
+    it: the planner told the scenario's lag and navigation error, the bench's time limit."""
+    from zenomission.bench.families import write_suite
+    from zenomission.bench.runner import BASE_TIME_S, TIME_PER_M2_S, told
+    from zenomission.sim.run import simulate
+    from zenomission.sim.scenario import require_scenario
+    from zenomission.sim.score import summary
+
+    pairs = write_suite(folder, (family,), seeds=7)
+    params_path, scen_path = next(
+        (p, s) for p, s in pairs if p.name.startswith(area) and s.stem == stem
+    )
+    params = load_params(params_path).params
+    assert params is not None
+    scen, _ = require_scenario(scen_path)
+    limit = BASE_TIME_S + TIME_PER_M2_S * params.area.area_m2
+    return summary(simulate(told(params, scen, limit), scen, tracker, max_time_s=limit))

@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Point
 
-from conftest import ROOT
+from conftest import ROOT, bench_summary
 from strategies import convex_quads
 from zenomission.area import WorkArea
 from zenomission.mission import Waypoint
@@ -148,18 +148,7 @@ def test_the_faithful_tracker_guarded_stays_in_the_area_with_a_wrong_gps(tmp_pat
     """The bench's lake nav_4 (GPS 1.6 m off, the vehicle steering by it), the planner told
     the navigation uncertainty: the guard's model flights keep half of it inside the area
     (flown against the area itself, the vehicle went 1.17 m outside)."""
-    from zenomission.bench.families import write_suite
-    from zenomission.bench.runner import BASE_TIME_S, TIME_PER_M2_S, told
-
-    pairs = write_suite(tmp_path, ("nav",), seeds=7)
-    params_path, scen_path = next(
-        (p, s) for p, s in pairs if p.name.startswith("lake") and s.stem == "nav_4"
-    )
-    lake = load_params(params_path).params
-    assert lake is not None
-    scen, _ = require_scenario(scen_path)
-    limit = BASE_TIME_S + TIME_PER_M2_S * lake.area.area_m2
-    doc = summary(simulate(told(lake, scen, limit), scen, SeedTracker(), max_time_s=limit))
+    doc = bench_summary(tmp_path, "nav", "lake", "nav_4", SeedTracker())
     assert doc["score"]["max_outside_m"] <= 0.5, doc["score"]
 
 

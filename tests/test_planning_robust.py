@@ -11,9 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LineString, Point
 
-from zenomission.bench.families import write_suite
-from zenomission.bench.runner import BASE_TIME_S, TIME_PER_M2_S, told
-from zenomission.params import Params, load_params
+from conftest import bench_summary
+from zenomission.params import Params
 from zenomission.perception.patch import PatchEstimate
 from zenomission.planning.planner import Planner
 from zenomission.planning.robust import (
@@ -24,9 +23,6 @@ from zenomission.planning.robust import (
     sliding_turn_rate,
 )
 from zenomission.route import Router
-from zenomission.sim.run import simulate
-from zenomission.sim.scenario import require_scenario
-from zenomission.sim.score import summary
 
 LAW = {"level": 50.0, "omega_max": 0.35, "gamma": 0.2, "delta": 5.0, "eps": 1.0}
 
@@ -320,14 +316,6 @@ def test_where_a_filament_joins_the_body_the_vehicle_turns_away_in_time(tmp_path
     it joins the body, which the field model (fitted along the filament) does not foresee.
     Readings climbing past the level as if heading in give way to the law's turn at once:
     0.69 m deep, 4.2 m while the model's stretch was flown on until halfway to soglia."""
-    pairs = write_suite(tmp_path, ("polygon",), seeds=7)
-    params_path, scen_path = next(
-        (p, s) for p, s in pairs if p.name.startswith("lake") and s.stem == "polygon_6"
-    )
-    lake = load_params(params_path).params
-    assert lake is not None
-    scen, _ = require_scenario(scen_path)
-    limit = BASE_TIME_S + TIME_PER_M2_S * lake.area.area_m2
-    doc = summary(simulate(told(lake, scen, limit), scen, RobustTracker(), max_time_s=limit))
+    doc = bench_summary(tmp_path, "polygon", "lake", "polygon_6", RobustTracker())
     assert doc["circumnavigation"]["completed"] and doc["finished"]
     assert doc["score"]["max_intrusion_m"] <= 1.0

@@ -77,11 +77,9 @@ BACK_INSIDE_M = 1.5
 #: wide clearance for a vehicle that overshoots (a boat) gets its hold point further in.
 HOLD_INSIDE_M = 0.3
 HOLD_INSIDE_FRACTION = 0.3
-#: ... and this fraction of ``nav_uncertainty_m`` inside (the vehicle's own error).
+#: ... and this fraction of ``nav_uncertainty_m`` inside (the vehicle's own error); the
+#: guard's model flights keep the same (no more: the hold point must stay reachable).
 HOLD_INSIDE_NAV_FRACTION = 0.5
-#: The guard's model flights keep the vehicle this fraction of ``nav_uncertainty_m``
-#: inside the area (no more than the hold point, which must stay reachable).
-GUARD_NAV_FRACTION = 0.5
 #: Heading home on a time budget: the way home is taken as RETURN_DETOUR x the straight
 #: distance (routes round patches and along the clearance), plus RETURN_RESERVE_S (s).
 RETURN_DETOUR = 1.4
@@ -229,7 +227,7 @@ class Planner:
             lambda text: log(self.t_s, text),
             state=self._vehicle_state,
             model=vehicle_model(params),
-            nav_m=GUARD_NAV_FRACTION * params.nav_uncertainty_m,
+            nav_m=HOLD_INSIDE_NAV_FRACTION * params.nav_uncertainty_m,
         )
         self._log = log
         self.silence_s = silence_s
