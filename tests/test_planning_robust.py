@@ -319,3 +319,55 @@ def test_where_a_filament_joins_the_body_the_vehicle_turns_away_in_time(tmp_path
     doc = bench_summary(tmp_path, "polygon", "lake", "polygon_6", RobustTracker())
     assert doc["circumnavigation"]["completed"] and doc["finished"]
     assert doc["score"]["max_intrusion_m"] <= 1.0
+
+
+def test_a_spin_off_the_level_closes_no_loop_and_is_not_counted(lake: Params) -> None:
+    # Past a filament's tip the vehicle loses the level and circles back: a full turn
+    # with readings far below the level. It goes round nothing: no loop is closed, and
+    # its turn is taken off what the loop round the patch has turned.
+    from zenomission.nav import NavStatus
+    from zenomission.planning.planner import Finished
+
+    events: list[str] = []
+    planner = Planner(lake, RobustTracker(), Quiet(), lambda t, s: events.append(s))
+    planner.pos_local, planner.t_s = (40.0, 40.0), 100.0
+    tracker = planner.tracker
+    assert isinstance(tracker, RobustTracker)
+    tracker._replace_due = lambda planner, law: False  # type: ignore[method-assign]  # the loop only
+    tracker.lost_s = 1e9  # the spin's low readings alone must not end the circumnavigation
+    level = tracker._level(planner)
+    centre_n, centre_e = planner.fast.local2ned(40.0, 40.0)
+    radius, speed = 2.5, 0.5
+    closed = []
+    for k in range(800):  # 80 s at 10 Hz: 2.5 turns of 15.7 m
+        t = 100.0 + 0.1 * k
+        angle = speed * (t - 100.0) / radius
+        n, e = centre_n + radius * math.cos(angle), centre_e + radius * math.sin(angle)
+        planner.on_nav(
+            NavStatus(t, *planner.fast.ned2ll(n, e), 0.0, angle + math.pi / 2, speed, "RUNNING", 0)
+        )
+        planner.t_s = t
+        planner.recent.append((t, 0.2 * level, *planner.pos_local))
+        if k == 10:
+            tracker.start, tracker.start_t = planner.pos_local, t
+        if k % 5 == 0 and tracker.start is not None:
+            step = tracker.update(planner)
+            if isinstance(step, Finished):
+                closed.append((t, step))
+    assert not closed, closed
+    # 2.5 turns flown; full spins taken off: what is left is less than one turn.
+    assert abs(tracker.turned_rad) < 2 * math.pi
+    assert any("spin off the level" in text for text in events)
+
+
+def test_an_out_and_back_round_a_filament_is_not_the_loop_round_the_patch(
+    tmp_path: Path,
+) -> None:
+    """The bench's lake polygon_3: the tracked level runs up a filament too thin to follow;
+    the vehicle circles at its tip with the readings far below the level, comes back, and
+    (the spin counted as a turn) "closed" its loop round the filament alone: a 29 m2
+    estimate with IoU 0, then an exploration line across the body 4.2 m deep."""
+    doc = bench_summary(tmp_path, "polygon", "lake", "polygon_3", RobustTracker())
+    assert doc["circumnavigation"]["completed"] and doc["finished"]
+    assert doc["score"]["max_intrusion_m"] <= 1.0
+    assert max(p["iou"] for p in doc["score"]["patches"]) >= 0.85

@@ -33,7 +33,9 @@ leaves a gap narrower than clearance + standoff). Otherwise it turns back along 
 track, follows the contour the other way, and at the border's second touch backs off it
 and finishes: the report's open case of a patch at the border.
 The loop is closed when the vehicle has turned through a full circle and is back
-within ``close_m`` of where it started tracking.
+within ``close_m`` of where it started tracking, the readings near the level along most
+of the way; a full turn with the readings far below it (a spin past a filament's tip) is
+not counted.
 """
 
 from __future__ import annotations
@@ -211,6 +213,14 @@ class RobustTracker:
     history: list[tuple[float, float]] = field(default_factory=list)
     #: (position, turned so far rad, travelled so far m) while circumnavigating.
     loop: list[tuple[tuple[float, float], float, float]] = field(default_factory=list)
+    #: The estimated reading (percent) at each point of ``loop``, and whether the point may
+    #: close the loop (not if it lies on a spin, see _loop_closed).
+    loop_c: list[float] = field(default_factory=list)
+    loop_open: list[bool] = field(default_factory=list)
+    #: A sub-loop whose readings were at least this fraction of the level for less than
+    #: on_level_share of its length went round nothing (a spin, see _loop_closed).
+    spin_fraction: float = 0.6
+    on_level_share: float = 0.5
     #: (a m, b m, filtered reading percent, travelled m) at each evaluation, for the
     #: local model of the field.
     samples: list[tuple[float, float, float, float]] = field(default_factory=list)
@@ -257,6 +267,8 @@ class RobustTracker:
         self.turning_back = False
         self.history = []
         self.loop = []
+        self.loop_c = []
+        self.loop_open = []
         self.plan_pts = None
         self.plan_k = 0
         self.law_next = False
@@ -732,9 +744,11 @@ class RobustTracker:
                     planner.outcome.circumnavigation_start_t_s or planner.t_s
                 )
         else:
-            if self._loop_closed(pos):
+            if self._loop_closed(pos, level, planner):
                 return Finished(True)
             self.loop.append((pos, self.turned_rad, self.travelled_m))
+            self.loop_c.append(c)
+            self.loop_open.append(True)
             if abs(self.turned_rad) >= 3 * math.pi and self.travelled_m > 1.5 * LOOP_MIN_M:
                 return Finished(True, "closed by heading: the patch moved while going round")
             if planner.t_s - self.start_t > self.max_circumnavigation_s:
@@ -751,9 +765,17 @@ class RobustTracker:
             return None
         return self._leg(planner, "circumnavigate" if self.start is not None else "approach", law)
 
-    def _loop_closed(self, pos: tuple[float, float]) -> bool:
+    def _loop_closed(self, pos: tuple[float, float], level: float, planner: Planner) -> bool:
         """True if ``pos`` is back within close_m of the track flown at least a full turn
-        (340 deg) and 10 m earlier: the loop round the patch is closed."""
+        (340 deg) and 10 m earlier, along a loop whose readings stayed near the level: the
+        loop round the patch is closed.
+
+        A loop whose readings were mostly far below the level went round nothing: the
+        vehicle overshot the tip of a filament (or lost the level) and circled back. Its
+        full turn is a spin, not progress round the patch: it is taken off the turn
+        counted, and its points close no later loop (else an out-and-back round a
+        filament, spin included, "closes" at the filament's root, the body not gone round).
+        """
         if len(self.loop) < 3:
             return False
         pts = np.array([p for p, _, _ in self.loop])
@@ -762,7 +784,18 @@ class RobustTracker:
         near = np.hypot(pts[:, 0] - pos[0], pts[:, 1] - pos[1]) <= self.close_m
         full = np.abs(self.turned_rad - turned) >= math.radians(340)
         far = self.travelled_m - run > LOOP_MIN_M
-        return bool(np.any(near & full & far))
+        matches = np.flatnonzero(near & full & far & np.array(self.loop_open))
+        if not len(matches):
+            return False
+        j = int(matches[-1])  # the tightest loop
+        readings = np.array(self.loop_c[j:])
+        if np.mean(readings >= self.spin_fraction * level) >= self.on_level_share:
+            return True
+        self.turned_rad -= math.copysign(2 * math.pi, self.turned_rad - turned[j])
+        for k in range(j, len(self.loop_open)):
+            self.loop_open[k] = False
+        planner.event("a spin off the level: its turn is not counted round the patch")
+        return False
 
     def patch_estimate(self, planner: Planner) -> BaseGeometry:
         """The region the track flown round the patch encloses (Local m): the patch lies in it.
