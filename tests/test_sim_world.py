@@ -37,6 +37,7 @@ class _NullCommander:
     failure = None
     busy = False
     completed = False
+    stalled = False
 
     def state_name(self) -> str:
         return "IDLE"

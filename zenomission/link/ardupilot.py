@@ -322,6 +322,12 @@ class ArduPilotCommander:
             or (self._loiter_seq - 1) in self.vehicle.reached
         )
 
+    @property
+    def stalled(self) -> bool:
+        """False: an autopilot taken out of AUTO or GUIDED is the link's to handle (it says
+        why in :attr:`failure`), not a list to re-plan from where the vehicle stands."""
+        return False
+
     def state_name(self) -> str:
         """The vehicle's mode, for the log."""
         return self.vehicle.mode_name

@@ -63,6 +63,12 @@ class Commander(Protocol):
         """True when the vehicle has flown the current list to its end (and nothing is on
         its way)."""
 
+    @property
+    def stalled(self) -> bool:
+        """True when the vehicle stopped flying the list by itself (someone paused or deleted
+        it) and stands: the planner re-plans from where it is. False from a commander
+        that cannot tell."""
+
     def state_name(self) -> str:
         """The vehicle's state for the log (the mission manager's, or the autopilot's mode)."""
 

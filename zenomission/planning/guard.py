@@ -228,9 +228,8 @@ class Guard:
 
     @property
     def stalled(self) -> bool:
-        """True when the vehicle stopped flying the list by itself (a commander that can
-        tell; False for one that cannot)."""
-        return bool(getattr(self.inner, "stalled", False))
+        """True when the vehicle stopped flying the list by itself (see the inner commander)."""
+        return self.inner.stalled
 
     def state_name(self) -> str:
         """The vehicle's state for the log."""

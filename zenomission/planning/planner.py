@@ -623,7 +623,7 @@ class Planner:
         self._check_budget()
         self._check_current()
         self.commander.step(t_s)
-        if getattr(self.commander, "stalled", False):
+        if self.commander.stalled:
             self._resync()
             return
         if not self.commander.completed:
