@@ -7,6 +7,7 @@ import dataclasses
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -186,3 +187,51 @@ def test_a_u_turn_at_speed_near_the_border_is_slowed_not_moved_in(tmp_path) -> N
     assert [w.ll for w in inner.sent] == [w.ll for w in home]
     assert inner.sent[0].speed_mps == 0.5 and logs
     assert "on the turn onto the list: its first leg slowed to 0.5 m/s" in logs[-1]
+
+
+def test_a_vehicle_left_standing_outside_is_sent_back_in_but_a_launch_is_not() -> None:
+    """The seed tracker reversing at a corner of the bench's reach (border_1, border_6)
+    re-sent the same two waypoints, both within the vehicle's 1 m acceptance radius, while
+    it stood 0.11 m outside the area: 1560 s outside. A list that would leave a vehicle
+    standing outside, once it has been in, starts with a waypoint back inside."""
+    from zenomission.planning.guard import BACK_IN_M, Guard
+    from zenomission.sim.vehicle import VehicleModel
+
+    small = load_params(ROOT / "tests/data/small/small.yaml").params
+    assert small is not None
+    area = small.area
+
+    class Inner:
+        sent: tuple[Waypoint, ...] = ()
+
+        def replace(self, waypoints: tuple[Waypoint, ...], steer: bool = False) -> None:
+            self.sent = waypoints
+
+    v = area.vertices_local_m
+    side = (v[1] - v[0]) / math.hypot(*(v[1] - v[0]))
+    normal = area.vertices_local_m.mean(axis=0) - v[0]
+    mid = v[0] + 0.5 * (v[1] - v[0])
+    inward = np.array([-side[1], side[0]])
+    if np.dot(inward, normal) < 0:
+        inward = -inward
+    outside = mid - 0.11 * inward  # 0.11 m out through the side v0-v1
+    near = [mid + 0.3 * inward + 0.2 * side, mid + 0.4 * inward - 0.3 * side]
+    wps = tuple(Waypoint(*area.to_geodetic(p), speed_mps=0.5) for p in near)
+    state: list[tuple[tuple[float, float], float, float, tuple[float, float]]] = []
+    inner, logs = Inner(), []
+    guard = Guard(inner, area, logs.append, lambda: state[-1], VehicleModel())  # type: ignore[arg-type]
+
+    state.append(((float(outside[0]), float(outside[1])), 0.0, 0.0, (0.0, 0.0)))
+    guard.replace(wps)  # a launch from outside: as asked
+    assert [w.ll for w in inner.sent] == [w.ll for w in wps]
+
+    inside = mid + 5.0 * inward
+    state.append(((float(inside[0]), float(inside[1])), 0.0, 0.0, (0.0, 0.0)))
+    guard.replace(wps)
+    state.append(((float(outside[0]), float(outside[1])), 0.0, 0.0, (0.0, 0.0)))
+    guard.replace(wps)
+    first = np.asarray(area.to_local(inner.sent[0].ll))
+    assert area.distance_to_border_m(*first) > 0
+    assert math.dist(first, outside) >= VehicleModel().accept_radius_m + 0.99 * BACK_IN_M
+    assert [w.ll for w in inner.sent[1:]] == [w.ll for w in wps[1:]]
+    assert any("outside the area and would stand there" in text for text in logs)

@@ -371,3 +371,14 @@ def test_an_out_and_back_round_a_filament_is_not_the_loop_round_the_patch(
     assert doc["circumnavigation"]["completed"] and doc["finished"]
     assert doc["score"]["max_intrusion_m"] <= 1.0
     assert max(p["iou"] for p in doc["score"]["patches"]) >= 0.85
+
+
+def test_a_patch_in_a_pocket_of_the_border_ends_its_arc_and_the_mission(tmp_path: Path) -> None:
+    """The bench's reach vertex_2: gone round again, the patch blocks the contour against the
+    border both ways. Turned back, the vehicle met the border again at once, before the
+    5 m that count the arc as covered, and turned back again: 4170 s to and fro in the
+    pocket until the time budget sent it home, 23.7 m short of the recovery point."""
+    doc = bench_summary(tmp_path, "vertex", "reach", "vertex_2", RobustTracker())
+    assert doc["finished"] and not doc["timed_out"]
+    assert doc["duration_s"] < 4000.0
+    assert doc["score"]["final_distance_to_recovery_m"] <= 3.0

@@ -27,6 +27,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any
 
+import numpy as np
 from shapely.geometry import Point
 
 from zenomission.area import WorkArea
@@ -47,6 +48,9 @@ MODEL_TRIES = 4
 #: never slower than MIN_TURN_SPEED_MPS (m/s).
 TURN_SLOWDOWNS = (0.5, 0.25)
 MIN_TURN_SPEED_MPS = 0.2
+#: A vehicle standing outside the area is sent this far (m) beyond its acceptance radius
+#: back inside (see Guard._back_in_first).
+BACK_IN_M = 0.5
 
 #: The vehicle's state for the model: (position Local m, heading rad from the a axis
 #: towards b, speed m/s, the water's velocity Local m/s).
@@ -101,6 +105,9 @@ class Guard:
         self.nav_m = nav_m
         #: Waypoints clamped so far.
         self.clamped = 0
+        #: Whether the vehicle has been inside the area at a replacement (a launch from
+        #: the shore starts outside).
+        self.been_inside = False
 
     def replace(self, waypoints: Sequence[Waypoint], steer: bool = False) -> None:
         """Clamp ``waypoints`` into the area (and further in where the vehicle model flying
@@ -113,7 +120,36 @@ class Guard:
                 f"guard: waypoint outside the area, clamped ({len(moved)} of {len(safe)}, "
                 f"up to {worst:.2f} m outside)"
             )
-        self.inner.replace(self._kept_in(safe, steer), steer)
+        self.inner.replace(self._kept_in(self._back_in_first(safe), steer), steer)
+
+    def _back_in_first(self, waypoints: tuple[Waypoint, ...]) -> tuple[Waypoint, ...]:
+        """``waypoints`` with the first moved BACK_IN_M past the vehicle's acceptance radius
+        inside the area when the vehicle, having been inside, is now outside it and would
+        reach that waypoint where it stands: a list of waypoints all within reach (a
+        tracker that re-sends the same turn at the border) would leave it standing
+        outside for good. A launch from outside the area is not touched."""
+        state = self.state() if self.state is not None else None
+        if state is None or not waypoints:
+            return waypoints
+        pos = state[0]
+        outside_m = float(self.area.polygon.distance(Point(pos)))
+        if outside_m <= TOLERANCE_M:
+            self.been_inside = True
+            return waypoints
+        reach = (self.model or VehicleModel()).accept_radius_m + BACK_IN_M
+        first = np.asarray(self.area.to_local(waypoints[0].ll), dtype=float)
+        here = np.asarray(pos, dtype=float)
+        if not self.been_inside or float(np.hypot(*(first - here))) > reach:
+            return waypoints
+        inward = into(self.area.inner(self.inset_m + INSIDE_M), here) - here
+        q = here + inward / float(np.hypot(*inward)) * max(reach, float(np.hypot(*inward)))
+        q = into(self.area.inner(self.inset_m + INSIDE_M), q)
+        lat, lon = self.area.to_geodetic(q)
+        self.log(
+            f"guard: the vehicle is {outside_m:.2f} m outside the area and would stand there: "
+            "its first waypoint moved back inside"
+        )
+        return (replace(waypoints[0], lat_deg=lat, lon_deg=lon), *waypoints[1:])
 
     def _excursion_m(
         self, waypoints: Sequence[Waypoint], state: VehicleState, steer: bool

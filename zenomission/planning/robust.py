@@ -210,6 +210,8 @@ class RobustTracker:
     border_at_m: float = 0.0
     border_at_index: int = 0
     turning_back: bool = False
+    #: The turn-back was reached and no evaluation has run since (see _border).
+    just_turned_back: bool = False
     history: list[tuple[float, float]] = field(default_factory=list)
     #: (position, turned so far rad, travelled so far m) while circumnavigating.
     loop: list[tuple[tuple[float, float], float, float]] = field(default_factory=list)
@@ -265,6 +267,7 @@ class RobustTracker:
         self.border_at_index = 0
         self.squeezing_at = None
         self.turning_back = False
+        self.just_turned_back = False
         self.history = []
         self.loop = []
         self.loop_c = []
@@ -666,9 +669,13 @@ class RobustTracker:
                 # clearance are where the vehicle already is): no gap here, the border counts
                 # as reached. Squeezing on would only re-send a waypoint reached at once.
                 self.squeezing_at = -math.inf
-        if self.border_hits >= 1 and self.travelled_m - self.border_at_m > 5.0:
-            # The arc is covered; back off the border along the track before finishing, so
-            # that whatever comes next does not start with a turn towards the border.
+        if self.border_hits >= 1 and (
+            self.travelled_m - self.border_at_m > 5.0 or self.just_turned_back
+        ):
+            # The arc is covered (or, blocked again as soon as the vehicle turned back, it
+            # is all there is: a patch in a pocket of the border); back off the border along
+            # the track before finishing, so that whatever comes next does not start with a
+            # turn towards the border.
             self.border_hits = 2
         elif self.border_hits == 0:
             self.border_hits = 1
@@ -716,6 +723,7 @@ class RobustTracker:
         if planner.t_s < self.next_eval_t or self.turning_back:
             return None
         self.next_eval_t = planner.t_s + self.replan_s
+        self.just_turned_back = False
         pos = planner.pos_local
         yaw = planner.yaw_local_rad
         if self.last_yaw is not None and self.last_t is not None:
@@ -886,6 +894,7 @@ class RobustTracker:
 
     def next(self, planner: Planner) -> Step:
         """The short list ran out (or the turn-back was reached): plan again."""
+        self.just_turned_back = self.turning_back
         self.turning_back = False
         if self.border_hits == 2:
             return Finished(
