@@ -153,6 +153,15 @@ def test_the_faithful_tracker_guarded_stays_in_the_area_with_a_wrong_gps(tmp_pat
     assert doc["score"]["max_outside_m"] <= 0.5, doc["score"]
 
 
+class _Inner:
+    """A commander that keeps the last list it was given."""
+
+    sent: tuple[Waypoint, ...] = ()
+
+    def replace(self, waypoints: tuple[Waypoint, ...], steer: bool = False) -> None:
+        self.sent = waypoints
+
+
 def test_a_u_turn_at_speed_near_the_border_is_slowed_not_moved_in(tmp_path) -> None:  # type: ignore[no-untyped-def]
     """A vehicle at 1.0 m/s, 1.4 m inside the border, heading away from the way home: the
     turn onto the list (2.9 m radius) would take it 0.4 m out. The guard slows the first
@@ -168,19 +177,13 @@ def test_a_u_turn_at_speed_near_the_border_is_slowed_not_moved_in(tmp_path) -> N
     assert basin is not None
     area = basin.area
 
-    class Inner:
-        sent: tuple[Waypoint, ...] = ()
-
-        def replace(self, waypoints: tuple[Waypoint, ...], steer: bool = False) -> None:
-            self.sent = waypoints
-
     local = [(124.01, 82.93, 1.0), (124.07, 83.92, 0.5), (125.18, 84.95, 0.5)]
     home = tuple(
         Waypoint(*area.to_geodetic((a, b)), speed_mps=v)  # type: ignore[misc]
         for a, b, v in local
     )
     logs: list[str] = []
-    inner = Inner()
+    inner = _Inner()
     state = ((122.86, 65.88), math.radians(-92.0), 1.0, (0.0, 0.0))
     guard = Guard(inner, area, logs.append, lambda: state, vehicle_model(basin))  # type: ignore[arg-type]
     guard.replace(home)
@@ -201,12 +204,6 @@ def test_a_vehicle_left_standing_outside_is_sent_back_in_but_a_launch_is_not() -
     assert small is not None
     area = small.area
 
-    class Inner:
-        sent: tuple[Waypoint, ...] = ()
-
-        def replace(self, waypoints: tuple[Waypoint, ...], steer: bool = False) -> None:
-            self.sent = waypoints
-
     v = area.vertices_local_m
     side = (v[1] - v[0]) / math.hypot(*(v[1] - v[0]))
     normal = area.vertices_local_m.mean(axis=0) - v[0]
@@ -218,7 +215,7 @@ def test_a_vehicle_left_standing_outside_is_sent_back_in_but_a_launch_is_not() -
     near = [mid + 0.3 * inward + 0.2 * side, mid + 0.4 * inward - 0.3 * side]
     wps = tuple(Waypoint(*area.to_geodetic(p), speed_mps=0.5) for p in near)
     state: list[tuple[tuple[float, float], float, float, tuple[float, float]]] = []
-    inner, logs = Inner(), []
+    inner, logs = _Inner(), []
     guard = Guard(inner, area, logs.append, lambda: state[-1], VehicleModel())  # type: ignore[arg-type]
 
     state.append(((float(outside[0]), float(outside[1])), 0.0, 0.0, (0.0, 0.0)))
