@@ -141,9 +141,10 @@ class Guard:
         here = np.asarray(pos, dtype=float)
         if not self.been_inside or float(np.hypot(*(first - here))) > reach:
             return waypoints
-        inward = into(self.area.inner(self.inset_m + INSIDE_M), here) - here
-        q = here + inward / float(np.hypot(*inward)) * max(reach, float(np.hypot(*inward)))
-        q = into(self.area.inner(self.inset_m + INSIDE_M), q)
+        zone = self.area.inner(self.inset_m + INSIDE_M)
+        inward = into(zone, here) - here
+        depth = float(np.hypot(*inward))
+        q = into(zone, here + inward / depth * max(reach, depth))
         lat, lon = self.area.to_geodetic(q)
         self.log(
             f"guard: the vehicle is {outside_m:.2f} m outside the area and would stand there: "
