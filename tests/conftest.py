@@ -159,10 +159,13 @@ def phases_of(records: list[dict[str, Any]]) -> list[str]:
     return out
 
 
-def bench_summary(folder: Path, family: str, area: str, stem: str, tracker: Any) -> dict[str, Any]:
+def bench_summary(
+    folder: Path, family: str, area: str, stem: str, tracker: Any, speed_mps: float | None = None
+) -> dict[str, Any]:
     """The summary of one bench mission (``family`` generated into ``folder``, 7 seeds; the
     ``area`` parameter file, scenario ``stem``), flown by ``tracker`` as the bench flies
-    it: the planner told the scenario's lag and navigation error, the bench's time limit."""
+    it: the planner told the scenario's lag and navigation error, the bench's time limit;
+    at ``speed_mps`` (m/s) if given, as the speed runs set ``speed`` in the file."""
     from zenomission.bench.families import write_suite
     from zenomission.bench.runner import BASE_TIME_S, TIME_PER_M2_S, told
     from zenomission.sim.run import simulate
@@ -173,6 +176,8 @@ def bench_summary(folder: Path, family: str, area: str, stem: str, tracker: Any)
     params_path, scen_path = next(
         (p, s) for p, s in pairs if p.name.startswith(area) and s.stem == stem
     )
+    if speed_mps is not None:
+        params_path.write_text(params_path.read_text() + f"\nspeed: {speed_mps}\n")
     params = load_params(params_path).params
     assert params is not None
     scen, _ = require_scenario(scen_path)

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from shapely.geometry import LineString, Point
+from shapely.geometry import LineString, Point, Polygon
 
 from conftest import bench_summary
 from zenomission.params import Params
@@ -22,7 +22,7 @@ from zenomission.planning.robust import (
     fit_rate,
     sliding_turn_rate,
 )
-from zenomission.route import Router
+from zenomission.route import Router, into
 
 LAW = {"level": 50.0, "omega_max": 0.35, "gamma": 0.2, "delta": 5.0, "eps": 1.0}
 
@@ -382,3 +382,84 @@ def test_a_patch_in_a_pocket_of_the_border_ends_its_arc_and_the_mission(tmp_path
     assert doc["finished"] and not doc["timed_out"]
     assert doc["duration_s"] < 4000.0
     assert doc["score"]["final_distance_to_recovery_m"] <= 3.0
+
+
+def _blocked_way_in(lake: Params) -> tuple[Planner, np.ndarray, Polygon]:
+    """A vehicle 0.5 m inside the border at the middle of a side, and a patch gone round
+    right between it and the nearest point well inside the clearance."""
+    v = lake.area.vertices_local_m
+    mid = (v[0] + v[1]) / 2
+    inward = np.array([-(v[1] - v[0])[1], (v[1] - v[0])[0]]) / np.hypot(*(v[1] - v[0]))
+    if lake.area.distance_to_border_m(*(mid + inward)) < 0:
+        inward = -inward
+    pos = mid + 0.5 * inward
+    planner = _planner(lake, (float(pos[0]), float(pos[1])))
+    return planner, inward, Point(pos + 2.5 * inward).buffer(1.5)
+
+
+def test_back_inside_the_clearance_beside_a_patch_not_across_it(lake: Params) -> None:
+    """A vehicle that ended its arc at the border went straight to the nearest point inside
+    the clearance, across the patch it had just gone round (the 1.5 m/s runs' vertex
+    family: 2-3.6 m deep). The way in now goes beside it."""
+    planner, _, patch = _blocked_way_in(lake)
+    planner.patches = patch
+    pos = np.array(planner.pos_local)
+    well_inside = lake.area.inner(lake.border_clearance_m + 1.5)
+    assert LineString([pos, into(well_inside, pos)]).intersects(patch)  # the old way in
+    start, first = planner._route_start(lake.border_clearance_m)
+    assert well_inside.buffer(1e-6).covers(Point(start))
+    assert not LineString([pos, *first]).intersects(patch)
+
+
+def test_with_no_straight_way_in_the_vehicle_goes_back_the_way_it_came(lake: Params) -> None:
+    """An estimate that reaches the border leaves no straight way in from a pocket between
+    the patch and the border: the vehicle goes back along the arc it flew in by, where its
+    readings were below soglia."""
+    planner, inward, _ = _blocked_way_in(lake)
+    region = lake.area.inner(lake.border_clearance_m + 1.5)
+    pos = np.array(planner.pos_local)
+    along = np.array([inward[1], -inward[0]])
+    # A patch wide along the border, from beyond it to 3 m inside, ending 6 m along.
+    wall = LineString([pos - 20 * along, pos + 6 * along]).buffer(3.0, cap_style="flat")
+    planner.patches = wall.difference(Point(pos).buffer(0.5))  # the vehicle in a notch
+    # The arc came from well inside, beyond the wall's end, to the border, and along it.
+    corner = pos + 7.0 * along
+    track = np.concatenate(
+        [
+            np.linspace(pos + 9.0 * along + 5.0 * inward, corner, 30),
+            np.linspace(corner, pos, 70),
+        ]
+    )
+    readings = np.full(len(track), 100.0 * 0.9 * lake.soglia)
+    planner._arc_track = np.column_stack([track, readings])
+    assert planner._way_in(pos, region, planner.patches) is None  # no straight way
+    start, first = planner._route_start(lake.border_clearance_m)
+    assert len(first) > 1  # along the track
+    assert region.covers(Point(start))
+    assert not Point(start).intersects(planner.patches)
+    assert all(Point(p).distance(LineString(track)) < 1e-6 for p in first)
+
+
+def test_a_boat_at_1_5_m_s_back_off_a_border_patch_keeps_out_of_it(tmp_path: Path) -> None:
+    """The bench's lake vertex_1 at 1.5 m/s: the arc ends between the patch and the border,
+    and the exploration resumed across the patch, 2.65 m deep."""
+    doc = bench_summary(tmp_path, "vertex", "lake", "vertex_1", RobustTracker(), speed_mps=1.5)
+    assert doc["circumnavigation"]["completed"] and doc["finished"]
+    assert doc["score"]["max_intrusion_m"] <= 1.0
+
+
+def test_a_union_of_patches_with_a_sliver_in_it_still_has_a_way_out(lake: Params) -> None:
+    """Patches gone round are a union, which a sliver turns into a GeometryCollection: it
+    has no boundary, so every signed distance was NaN and no leg counted as outward (the
+    way back inside took an old arc 127 m long, the basin's border_1 at 1.5 m/s)."""
+    from shapely.geometry import GeometryCollection
+
+    from zenomission.route import out_or_outward, outward
+
+    disc = Point(0.0, 0.0).buffer(2.0)
+    patches = GeometryCollection([disc, LineString([(10.0, 10.0), (11.0, 11.0)])])
+    far, away = np.array([50.0, 50.0]), np.array([52.0, 52.0])
+    for rule in (outward, out_or_outward):
+        assert rule(patches, far, away) and rule(disc, far, away)
+        assert not rule(patches, np.array([5.0, 0.0]), np.array([-5.0, 0.0]))
+        assert rule(patches, np.array([1.0, 0.0]), np.array([5.0, 0.0]))  # out of it

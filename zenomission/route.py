@@ -81,15 +81,9 @@ class Router:
         outward = [p for p in pts if self._outward(a, p)]
         return outward[:24] or pts[:24] or [a]
 
-    def _outward(self, a: FloatArray, b: FloatArray, step_m: float = 0.5) -> bool:
-        """True if the straight leg a -> b never goes deeper into the patch than it already
-        is: its signed distance to the patch (negative inside) never falls by more than
-        10 cm along the way. (A nearer way out may lie across the patch.)"""
-        n = max(2, int(np.hypot(*(b - a)) / step_m) + 1)
-        pts = shapely.points(np.linspace(a, b, n))
-        signed = shapely.distance(pts, self.patch.boundary)
-        signed = np.where(shapely.contains(self.patch, pts), -signed, signed)
-        return bool(np.all(signed >= np.maximum.accumulate(signed) - 0.1))
+    def _outward(self, a: FloatArray, b: FloatArray) -> bool:
+        """True if the straight leg a -> b goes no deeper into the patch (see :func:`outward`)."""
+        return outward(self.patch, a, b)
 
     def route(self, a: FloatArray, b: FloatArray) -> list[FloatArray] | None:
         """Points from a to b (both included), or None if no such path exists.
@@ -147,6 +141,36 @@ class Router:
         while path[-1] != 0:
             path.append(int(prev[path[-1]]))
         return [pts[k] for k in reversed(path)]
+
+
+def outward(patch: BaseGeometry, a: FloatArray, b: FloatArray, step_m: float = 0.5) -> bool:
+    """True if the straight leg a -> b (Local m) never goes deeper into ``patch`` than it
+    already is: its signed distance to the patch (m, negative inside), sampled every
+    ``step_m``, never falls by more than 10 cm along the way. (A nearer way out may lie
+    across the patch.)"""
+    signed = _signed_along(patch, a, b, step_m)
+    return bool(np.all(signed >= np.maximum.accumulate(signed) - 0.1))
+
+
+def _signed_along(patch: BaseGeometry, a: FloatArray, b: FloatArray, step_m: float) -> FloatArray:
+    """Signed distance (m, negative inside) to ``patch`` at points ``step_m`` apart along
+    the leg a -> b (Local m), both ends included."""
+    if patch.geom_type == "GeometryCollection":  # a union of patches with a sliver in it
+        patch = patch.buffer(0)
+    n = max(2, int(np.hypot(*(b - a)) / step_m) + 1)
+    pts = shapely.points(np.linspace(a, b, n))
+    signed = shapely.distance(pts, patch.boundary)
+    return np.where(shapely.contains(patch, pts), -signed, signed)
+
+
+def out_or_outward(patch: BaseGeometry, a: FloatArray, b: FloatArray, step_m: float = 0.5) -> bool:
+    """True if the straight leg a -> b (Local m) goes into ``patch`` by no more than 10 cm
+    once it is out of it, and, while in it, never deeper than it already is (the signed
+    distance, m, negative inside, sampled every ``step_m``). Unlike :func:`outward` the
+    leg may come back near the patch from outside (past a notch in an estimate)."""
+    signed = _signed_along(patch, a, b, step_m)
+    best = np.maximum.accumulate(signed)
+    return bool(np.all(signed >= np.where(best >= 0.0, 0.0, best) - 0.1))
 
 
 def into(free: Polygon, p: FloatArray) -> FloatArray:

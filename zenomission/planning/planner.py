@@ -41,7 +41,7 @@ from zenomission.perception.patch import PatchEstimate, estimate_patch
 from zenomission.perception.position import CurrentEstimate, PositionFilter
 from zenomission.planning.command import Commander
 from zenomission.planning.guard import Guard
-from zenomission.route import Router, into
+from zenomission.route import Router, into, out_or_outward
 
 #: The online explorations (``--explore``): a lawnmower over the area, lines 2 r apart
 #: in the direction that makes the trip from the launch to the recovery point shortest;
@@ -72,6 +72,14 @@ HUG_OFFSET_M = 0.5
 MAX_REVISITS = 3
 #: A vehicle within the border clearance first goes this far (m) inside it.
 BACK_INSIDE_M = 1.5
+#: ... to a point beside the patches gone round: points WAY_IN_STEP_M (m) apart on that
+#: edge are tried, at most WAY_IN_TRIES of them, nearest first.
+WAY_IN_STEP_M = 0.5
+WAY_IN_TRIES = 400
+#: ... or, if no straight leg gets there, back along the arc just flown (ended within
+#: WAY_BACK_FROM_M, m, of the vehicle), through its points WAY_BACK_STEP_M (m) apart.
+WAY_BACK_FROM_M = 5.0
+WAY_BACK_STEP_M = 2.0
 #: The safe return ends HOLD_INSIDE_FRACTION of the border clearance inside the border,
 #: and at least HOLD_INSIDE_M (m; never more than the clearance): an operator who sets a
 #: wide clearance for a vehicle that overshoots (a boat) gets its hold point further in.
@@ -285,6 +293,8 @@ class Planner:
         self.revisits = 0
         #: The hull of the track round the last patch (Local m), see estimate_patch.
         self._gone_round: BaseGeometry = Polygon()
+        #: The last arc flown round a patch: Local a, b (m) and the reading (percent).
+        self._arc_track: FloatArray = np.empty((0, 3))
         #: Variance of the readings' noise (percent^2), estimated as they come.
         self.noise_var = (100.0 * params.std_perc) ** 2
         #: False while a link catches up on messages older than the newest it holds: the
@@ -903,16 +913,84 @@ class Planner:
             a = b
         return out
 
-    def _route_start(self, clearance_m: float) -> tuple[FloatArray, list[tuple[float, float]]]:
+    def _route_start(
+        self, clearance_m: float, obstacle: BaseGeometry | None = None
+    ) -> tuple[FloatArray, list[tuple[float, float]]]:
         """Where a route inside the area shrunk by ``clearance_m`` begins, and the points to
         fly first: the vehicle's position and none; or, if the vehicle is within the
         clearance (it ended a leg at the border), a point BACK_INSIDE_M inside it, flown
-        first (nearer, it would count as reached at once and leave the vehicle heading out)."""
+        first (nearer, it would count as reached at once and leave the vehicle heading out).
+        That point is the nearest one reached without going deeper into ``obstacle`` (the
+        patches gone round by default), if there is one (:meth:`_way_in`), else the way
+        the vehicle came (:meth:`_way_back`): a vehicle that ended its arc between a patch
+        and the border goes in beside the patch, not across it."""
         pos = np.array(self.pos_local)
         if self.area.inner(clearance_m).covers(Point(pos)):
             return pos, []
-        start = into(self.area.inner(clearance_m + BACK_INSIDE_M), pos)
+        region = self.area.inner(clearance_m + BACK_INSIDE_M)
+        start = into(region, pos)
+        obstacle = self.patches if obstacle is None else obstacle
+        if not obstacle.is_empty and not out_or_outward(obstacle, pos, start):
+            way = self._way_in(pos, region, obstacle)
+            if way is None:
+                way = self._way_back(region)
+            if way:
+                return way[-1], [(float(p[0]), float(p[1])) for p in way]
         return start, [(float(start[0]), float(start[1]))]
+
+    def _way_in(
+        self, pos: FloatArray, region: BaseGeometry, obstacle: BaseGeometry
+    ) -> list[FloatArray] | None:
+        """``[q]``: the point of ``region``'s edge (Local m) nearest ``pos`` whose straight
+        leg from ``pos`` stays in the area and goes no deeper into ``obstacle`` (see
+        :func:`~zenomission.route.out_or_outward`), preferring points RETURN_MARGIN_M clear
+        of it (a route starts there without stepping out first); None if there is none."""
+        edges = [p.exterior for p in getattr(region, "geoms", [region]) if not p.is_empty]
+        if not edges:
+            return None
+        cand = np.concatenate(
+            [
+                shapely.get_coordinates(
+                    shapely.line_interpolate_point(e, np.arange(0.0, e.length, WAY_IN_STEP_M))
+                )
+                for e in edges
+            ]
+        )
+        if not len(cand):
+            return None
+        # The area, as far out as the vehicle already is (it may stand on the border).
+        inside = self.area.polygon.buffer(self.area.polygon.distance(Point(pos)) + 0.05)
+        gap = shapely.distance(shapely.points(cand), obstacle)
+        order = np.lexsort((np.hypot(*(cand - pos).T), gap < RETURN_MARGIN_M))
+        for k in order[:WAY_IN_TRIES]:
+            if gap[k] <= 0.0:
+                continue
+            b = cand[k]
+            if inside.covers(LineString([pos, b])) and out_or_outward(obstacle, pos, b):
+                return [np.asarray(b, dtype=float)]
+        return None
+
+    def _way_back(self, region: BaseGeometry) -> list[FloatArray] | None:
+        """Back along the arc just flown round a patch (Local m, points WAY_BACK_STEP_M
+        apart, where its readings were below soglia) to its last point in ``region``: the
+        way the vehicle came into a pocket between a patch and the border, which an
+        estimate that reaches the border leaves no straight way out of. (The arc, on the
+        level, may lie in an estimate grown from the map's cells: a route starts from
+        there outwards, see :meth:`Router.route`.) None if the arc has no point in
+        ``region``."""
+        track = self._arc_track
+        if not len(track) or math.dist(track[-1, :2], self.pos_local) > WAY_BACK_FROM_M:
+            return None  # no arc, or not one the vehicle has just ended
+        clean = track[track[:, 2] < 100.0 * self.params.soglia, :2][::-1]
+        way: list[FloatArray] = []
+        for q in clean:
+            if way and math.dist(q, way[-1]) < WAY_BACK_STEP_M:
+                continue
+            way.append(q)
+            pt = Point(q)
+            if region.covers(pt):
+                return way
+        return None
 
     @property
     def keep_m(self) -> float:
@@ -1058,6 +1136,7 @@ class Planner:
         self._gone_round = MultiPoint(
             [(a, b) for _, a, b, _ in self.patch_readings]
         ).convex_hull.intersection(self.area.polygon)
+        self._arc_track = np.asarray(self.patch_readings, dtype=float).reshape(-1, 4)[:, 1:]
         self.patch_readings.clear()
         if found is not None and not found.region_m.is_empty:
             self.event(self.keep_estimate(found))
@@ -1185,7 +1264,7 @@ class Planner:
             (0.3, min(0.2, clearance)),
         ):
             free = self.area.inner(clear)
-            here, first = self._route_start(clear)
+            here, first = self._route_start(clear, obstacle)
             path = Router(free, obstacle, margin).route(here, into(free, rec))
             if path is not None:
                 if margin < RETURN_MARGIN_M:
@@ -1195,7 +1274,7 @@ class Planner:
                 break
         if path is None:
             self.event("no return path keeps clear of the patch: going straight")
-            here, first = self._route_start(clearance)
+            here, first = self._route_start(clearance, obstacle)
             path = [here, into(self.area.inner(clearance), rec)]
         pts = first + [(float(p[0]), float(p[1])) for p in path[1:]]
         # A recovery point on the border (WP0 by default, a vertex) is held just inside it:
