@@ -463,3 +463,5 @@ def test_a_union_of_patches_with_a_sliver_in_it_still_has_a_way_out(lake: Params
         assert rule(patches, far, away) and rule(disc, far, away)
         assert not rule(patches, np.array([5.0, 0.0]), np.array([-5.0, 0.0]))
         assert rule(patches, np.array([1.0, 0.0]), np.array([5.0, 0.0]))  # out of it
+        sliver_only = GeometryCollection([LineString([(0.0, 0.0), (1.0, 1.0)])])
+        assert rule(sliver_only, np.array([-1.0, 1.0]), np.array([2.0, -1.0]))

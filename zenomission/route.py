@@ -158,6 +158,8 @@ def _signed_along(patch: BaseGeometry, a: FloatArray, b: FloatArray, step_m: flo
     if patch.geom_type == "GeometryCollection":  # a union of patches with a sliver in it
         patch = patch.buffer(0)
     n = max(2, int(np.hypot(*(b - a)) / step_m) + 1)
+    if patch.is_empty:  # nothing with an area: no distance to fall
+        return np.full(n, np.inf)
     pts = shapely.points(np.linspace(a, b, n))
     signed = shapely.distance(pts, patch.boundary)
     return np.where(shapely.contains(patch, pts), -signed, signed)
