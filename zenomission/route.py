@@ -78,12 +78,8 @@ class Router:
                 )
             ]
         pts.sort(key=lambda p: float(np.hypot(*(p - a))))
-        outward = [p for p in pts if self._outward(a, p)]
-        return outward[:24] or pts[:24] or [a]
-
-    def _outward(self, a: FloatArray, b: FloatArray) -> bool:
-        """True if the straight leg a -> b goes no deeper into the patch (see :func:`outward`)."""
-        return outward(self.patch, a, b)
+        out = [p for p in pts if outward(self.patch, a, p)]
+        return out[:24] or pts[:24] or [a]
 
     def route(self, a: FloatArray, b: FloatArray) -> list[FloatArray] | None:
         """Points from a to b (both included), or None if no such path exists.
