@@ -123,12 +123,16 @@ def test_fly_at_20x_flies_the_mission_simulate_predicts(tmp_path: Path) -> None:
 
 
 def test_fly_over_a_slow_lossy_radio_link(tmp_path: Path) -> None:
-    """0.5 s each way and 10 % of the messages lost in each direction."""
+    """0.5 s each way and 10 % of the messages lost in each direction.
+
+    At 10x, not 20x: each wall millisecond the two processes wait on the machine is
+    simulated time the vehicle flies on an old mission. At 20x on a loaded 2-core machine
+    that alone took the intrusion from 0.5 m to 1.65 m; at 10x it stays at about 0.5 m."""
     port = free_port()
     with sitl(
-        port, "--latency", "0.5", "--loss", "0.1", speedup="20", params=SMALL, scenario=SMALL_ROUND
+        port, "--latency", "0.5", "--loss", "0.1", speedup="10", params=SMALL, scenario=SMALL_ROUND
     ):
-        proc = fly(port, tmp_path, timeout_s=300)
+        proc = fly(port, tmp_path, timeout_s=400)
     assert proc.returncode == 0, proc.stderr
     got = summary_of(tmp_path)
     assert got["circumnavigation"]["completed"]
