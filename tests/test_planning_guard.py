@@ -51,7 +51,11 @@ def test_clamped_waypoints_are_inside_and_inside_ones_are_untouched(
         assert area.polygon.distance(Point(q)) <= 0.01, (i, q)
         assert (after.depth_m, after.speed_mps, after.name) == (1.0, 0.7, f"P{i}")
         if i not in moved_ix:
-            assert after == before
+            on_border = area.polygon.boundary.distance(Point(area.to_local(before.ll))) <= 0.01
+            if on_border:  # moved in unlogged: flown along, the border line leaks by rounding
+                assert area.distance_to_border_m(*q) >= 0.99 * INSIDE_M
+            else:
+                assert after == before
         else:
             # Moved just inside, near where it was (a mitred acute corner moves it a little
             # further than INSIDE_M along the bisector).
@@ -128,6 +132,20 @@ def test_a_fast_vehicle_with_a_wrong_gps_is_kept_inside_by_its_navigation_uncert
     assert doc["finished"] and doc["score"]["max_outside_m"] <= 0.5
 
 
+def test_a_slow_vehicle_set_out_by_a_current_not_yet_measured_is_kept_inside(
+    tmp_path: Path,
+) -> None:
+    """The bench's lake current_2 at 0.3 m/s: 0.11 m/s across the first line, which runs
+    along the border. The legs were cut for an unknown current only for the first 27 m,
+    the estimate took 107 s to be trusted, and the long leg between set the vehicle 1.23 m
+    out; the exploration then resumed along a leg that closed on the line only at its far
+    end (95.6 s outside). The legs are now cut until the estimate can be had, and a
+    vehicle set out of the margin goes back in first."""
+    doc = bench_summary(tmp_path, "current", "lake", "current_2", RobustTracker(), speed_mps=0.3)
+    assert doc["score"]["max_outside_m"] <= 0.5, doc["score"]
+    assert doc["score"]["time_outside_area_s"] <= 5.0, doc["score"]
+
+
 @pytest.mark.parametrize("scenario", ["round", "border"])
 def test_the_faithful_tracker_guarded_stays_in_the_area(scenario: str) -> None:
     """The seed tracker explores through the vertices and reverses at the border, as the
@@ -188,8 +206,9 @@ def test_a_u_turn_at_speed_near_the_border_is_slowed_not_moved_in(tmp_path) -> N
     guard = Guard(inner, area, logs.append, lambda: state, vehicle_model(basin))  # type: ignore[arg-type]
     guard.replace(home)
     assert [w.ll for w in inner.sent] == [w.ll for w in home]
-    assert inner.sent[0].speed_mps == 0.5 and logs
-    assert "on the turn onto the list: its first leg slowed to 0.5 m/s" in logs[-1]
+    # Half speed passes within a centimetre of the border: a quarter keeps the margin.
+    assert inner.sent[0].speed_mps == 0.25 and logs
+    assert "on the turn onto the list: its first leg slowed to 0.25 m/s" in logs[-1]
 
 
 def test_a_vehicle_left_standing_outside_is_sent_back_in_but_a_launch_is_not() -> None:
@@ -232,3 +251,100 @@ def test_a_vehicle_left_standing_outside_is_sent_back_in_but_a_launch_is_not() -
     assert math.dist(first, outside) >= VehicleModel().accept_radius_m + 0.99 * BACK_IN_M
     assert [w.ll for w in inner.sent[1:]] == [w.ll for w in wps[1:]]
     assert any("outside the area and would stand there" in text for text in logs)
+
+
+def _side_frame(area: WorkArea) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The midpoint of side v0-v1 (Local m), the unit vector along it, and the one inward."""
+    v = area.vertices_local_m
+    side = (v[1] - v[0]) / math.hypot(*(v[1] - v[0]))
+    inward = np.array([-side[1], side[0]])
+    if np.dot(inward, v.mean(axis=0) - v[0]) < 0:
+        inward = -inward
+    return v[0] + 0.5 * (v[1] - v[0]), side, inward
+
+
+def test_a_vehicle_standing_at_the_border_facing_out_turns_inwards_before_it_sets_off() -> None:
+    """The seed tracker leaves the vehicle standing on the border facing out, and the way
+    home starts with a waypoint off to one side: the vehicle turns on the spot until that
+    waypoint is abeam, then sets off outwards while it turns (the bench's reach border_1
+    and border_6: 0.35 and 0.42 m out), however slow the first leg. The guard sends it to
+    a waypoint straight inwards first: abeam of that one, it faces along the border."""
+    from zenomission.estimate import excursion_leg_m
+    from zenomission.planning.guard import Guard
+    from zenomission.sim.vehicle import VehicleModel
+
+    small = load_params(ROOT / "tests/data/small/small.yaml").params
+    assert small is not None
+    area = small.area
+    mid, side, inward = _side_frame(area)
+    here = mid + 0.03 * inward
+    out_yaw = math.atan2(-inward[1], -inward[0])
+    home = [mid + 3.0 * inward - 6.0 * side, mid + 8.0 * inward - 6.0 * side]
+    wps = tuple(Waypoint(*area.to_geodetic(p), speed_mps=0.5) for p in home)
+    as_asked, _ = excursion_leg_m(
+        [tuple(p) for p in home], tuple(here), out_yaw, area, 0.2, VehicleModel()
+    )
+    assert as_asked > 0.05  # even with the first leg at the guard's slowest
+    inner, logs = _Inner(), []
+    state = ((float(here[0]), float(here[1])), out_yaw, 0.0, (0.0, 0.0))
+    guard = Guard(inner, area, logs.append, lambda: state, VehicleModel())  # type: ignore[arg-type]
+    guard.replace(wps)
+    first = np.asarray(area.to_local(inner.sent[0].ll)) - here
+    assert (
+        abs(np.dot(first, side)) < 0.05 and np.dot(first, inward) > VehicleModel().accept_radius_m
+    )
+    assert [w.ll for w in inner.sent[1:]] == [w.ll for w in wps]
+    flown, _ = excursion_leg_m(
+        [tuple(area.to_local(w.ll)) for w in inner.sent],
+        tuple(here),
+        out_yaw,
+        area,
+        [w.speed_mps for w in inner.sent],
+        VehicleModel(),
+    )
+    assert flown <= 0.01
+    assert any("it first turns inwards where it stands" in text for text in logs)
+
+
+def test_a_vehicle_on_the_border_is_sent_back_in_before_it_creeps_out() -> None:
+    """Standing on the border (inside by less than a centimetre) and re-sent waypoints it
+    reaches where it stands, the vehicle crept out a few millimetres a list (the bench's
+    reach border_1 with the seed tracker: 10 s outside at 0.01 m)."""
+    from zenomission.planning.guard import Guard
+    from zenomission.sim.vehicle import VehicleModel
+
+    small = load_params(ROOT / "tests/data/small/small.yaml").params
+    assert small is not None
+    area = small.area
+    mid, side, inward = _side_frame(area)
+    states = [mid + 5.0 * inward, mid + 0.004 * inward]
+    near = [mid + 0.3 * inward + 0.2 * side, mid + 0.4 * inward - 0.3 * side]
+    wps = tuple(Waypoint(*area.to_geodetic(p), speed_mps=0.5) for p in near)
+    inner, logs = _Inner(), []
+    k = [0]
+    guard = Guard(
+        inner,  # type: ignore[arg-type]
+        area,
+        logs.append,
+        lambda: ((float(states[k[0]][0]), float(states[k[0]][1])), 0.0, 0.0, (0.0, 0.0)),
+        VehicleModel(),
+    )
+    guard.replace(wps)
+    assert [w.ll for w in inner.sent] == [w.ll for w in wps]
+    k[0] = 1
+    guard.replace(wps)
+    first = np.asarray(area.to_local(inner.sent[0].ll))
+    assert area.distance_to_border_m(*first) > VehicleModel().accept_radius_m
+    assert any("on the border and would stand there" in text for text in logs)
+
+
+@pytest.mark.parametrize("stem", ["border_1", "border_6", "noise5_3"])
+def test_the_faithful_tracker_guarded_never_leaves_the_bench_reach(
+    tmp_path: Path, stem: str
+) -> None:
+    """The three bench missions on which the guarded seed tracker still had time outside:
+    a turn from the border facing out (0.35 and 0.42 m), a creep on the border, and a way
+    home along the border itself (59 s at 2 mm)."""
+    family = stem.rsplit("_", 1)[0]
+    doc = bench_summary(tmp_path, family, "reach", stem, SeedTracker())
+    assert doc["score"]["time_outside_area_s"] == 0.0, doc["score"]

@@ -5,14 +5,18 @@ a replayed mission), every waypoint goes through :class:`Guard` on its way to th
 vehicle. One outside the work area (shrunk by the guard's ``inset_m``, 0 by default; by
 more than ``TOLERANCE_M``) is moved to the nearest point ``INSIDE_M`` inside that border,
 and the guard logs it once per list:
-``guard: waypoint outside the area, clamped (...)``. Depth, speed and mode are kept.
+``guard: waypoint outside the area, clamped (...)``. Depth, speed and mode are kept. One
+on the border (within ``TOLERANCE_M``) is moved ``INSIDE_M`` in without a log: flown
+along, the border line itself leaks out by its rounding.
 
 A waypoint inside the area can still carry the vehicle out of it: one on the border at a
 sharp corner, or a reversal at the border (the faithful tracker's), is overshot by about
 the vehicle's turning radius. Given the vehicle's state and model, the guard flies each
-list with the stubs' vehicle model first; if that flight leaves the area by more than
-``MODEL_TOLERANCE_M`` on the turn onto the list from where the vehicle is (a U-turn at
-speed near the border), the first leg is flown slower (``TURN_SLOWDOWNS``); otherwise,
+list with the stubs' vehicle model first; if that flight comes nearer the border than
+``MODEL_MARGIN_M`` less ``MODEL_TOLERANCE_M`` (1 cm: the model does not know the water
+exactly) on the turn onto the list from where the vehicle is (a U-turn at speed near
+the border), the first leg is flown slower (``TURN_SLOWDOWNS``), or, for a vehicle
+standing at the border facing out, after a first waypoint straight inwards; otherwise,
 or if that is not enough, the waypoints near the border are moved that much further in
 (and logged: ``guard: flown as asked, the vehicle would leave the area by X m: ...``),
 up to ``MODEL_TRIES`` times. The vehicle flies a list where it believes it is, so with
@@ -42,6 +46,7 @@ TOLERANCE_M = 0.01
 INSIDE_M = 0.1
 #: A list the vehicle model flies within this (m) of the area passes as it is.
 MODEL_TOLERANCE_M = 0.01
+MODEL_MARGIN_M = 0.02
 MODEL_TRIES = 4
 #: An excursion that comes from the turn onto a new list (no waypoint near the border)
 #: is flown with the first leg at these fractions of its speed, the first that stays in,
@@ -68,8 +73,15 @@ def clamp_into_area(
     moved: list[tuple[int, float]] = []
     for i, wp in enumerate(waypoints):
         p = area.to_local(wp.ll)
-        outside_m = float(zone.distance(Point(p)))
+        q = Point(p)
+        outside_m = float(zone.distance(q))
         if outside_m <= TOLERANCE_M:
+            if outside_m > 0 or zone.boundary.distance(q) <= TOLERANCE_M:
+                # On the border (the faithful tracker's return runs along it): moved in
+                # all the same, unlogged, or the vehicle flies the border line itself and
+                # is out by its rounding.
+                lat, lon = area.to_geodetic(into(inside, p))
+                wp = replace(wp, lat_deg=lat, lon_deg=lon)
             out.append(wp)
             continue
         lat, lon = area.to_geodetic(into(inside, p))
@@ -124,7 +136,8 @@ class Guard:
 
     def _back_in_first(self, waypoints: tuple[Waypoint, ...]) -> tuple[Waypoint, ...]:
         """``waypoints`` with the first moved BACK_IN_M past the vehicle's acceptance radius
-        inside the area when the vehicle, having been inside, is now outside it and would
+        inside the area when the vehicle, having been inside, is now on its border (within
+        TOLERANCE_M) or outside it and would
         reach that waypoint where it stands: a list of waypoints all within reach (a
         tracker that re-sends the same turn at the border) would leave it standing
         outside for good. A launch from outside the area is not touched."""
@@ -132,10 +145,12 @@ class Guard:
         if state is None or not waypoints:
             return waypoints
         pos = state[0]
-        outside_m = float(self.area.polygon.distance(Point(pos)))
-        if outside_m <= TOLERANCE_M:
+        inside_m = self.area.distance_to_border_m(*pos)
+        if inside_m > TOLERANCE_M:
             self.been_inside = True
             return waypoints
+        # On the border too: each list it reaches where it stands creeps it a little further
+        # the way it faces (the faithful tracker's turns re-sent at the border).
         reach = (self.model or VehicleModel()).accept_radius_m + BACK_IN_M
         first = np.asarray(self.area.to_local(waypoints[0].ll), dtype=float)
         here = np.asarray(pos, dtype=float)
@@ -146,9 +161,9 @@ class Guard:
         depth = float(np.hypot(*inward))
         q = into(zone, here + inward / depth * max(reach, depth))
         lat, lon = self.area.to_geodetic(q)
+        where = f"{-inside_m:.2f} m outside the area" if inside_m < 0 else "on the border"
         self.log(
-            f"guard: the vehicle is {outside_m:.2f} m outside the area and would stand there: "
-            "its first waypoint moved back inside"
+            f"guard: the vehicle is {where} and would stand there: its first waypoint moved back inside"
         )
         return (replace(waypoints[0], lat_deg=lat, lon_deg=lon), *waypoints[1:])
 
@@ -176,7 +191,9 @@ class Guard:
             current_mps=current,
             start_speed_mps=speed,
             steered=steer,
-            inset_m=self.nav_m,
+            # Within MODEL_TOLERANCE_M of the area shrunk by MODEL_MARGIN_M: inside the area
+            # by a centimetre, for what the model does not know (the current as estimated).
+            inset_m=self.nav_m + MODEL_MARGIN_M,
         )
 
     def _kept_in(self, waypoints: tuple[Waypoint, ...], steer: bool) -> tuple[Waypoint, ...]:
@@ -201,6 +218,13 @@ class Guard:
                         f" on the turn onto the list: its first leg slowed to {speed:.2g} m/s"
                     )
                     return slowed
+            turned = self._turned_in_first(waypoints, state, steer)
+            if turned is not None:
+                self.log(
+                    f"guard: flown as asked, the vehicle would leave the area by {out:.2f} m"
+                    " on the turn onto the list: it first turns inwards where it stands"
+                )
+                return turned
         first, inset, kept = out, self.inset_m, waypoints
         # The waypoints nearest the border are moved in first, however far in they are
         # (a corner 2 m in is overshot by a 4 m turning radius).
@@ -234,13 +258,40 @@ class Guard:
                     what += f"{', and' if what else ''} its first leg slowed to {speed:.2g} m/s"
                     break
             else:
-                what += f"{'; still' if what else ''} turning onto the list from where it is" + (
-                    "" if changed else " (no waypoint near the border)"
-                )
+                turned = self._turned_in_first(kept, state, steer)
+                if turned is not None:
+                    kept = turned
+                    what += f"{', and' if what else ''} it first turns inwards where it stands"
+                else:
+                    what += (
+                        f"{'; still' if what else ''} turning onto the list from where it is"
+                        + ("" if changed else " (no waypoint near the border)")
+                    )
         self.log(
             f"guard: flown as asked, the vehicle would leave the area by {first:.2f} m: {what}"
         )
         return kept
+
+    def _turned_in_first(
+        self, waypoints: tuple[Waypoint, ...], state: VehicleState, steer: bool
+    ) -> tuple[Waypoint, ...] | None:
+        """``waypoints`` after a first one straight in from the border, BACK_IN_M past the
+        acceptance radius (at the first leg's speed, else at MIN_TURN_SPEED_MPS), if the
+        model flying that stays in; else None. A vehicle standing at the border facing out
+        turns on the spot while its waypoint is behind it, and sets off along the border,
+        not across it: a waypoint off to one side would have it set off outwards."""
+        reach = (self.model or VehicleModel()).accept_radius_m + BACK_IN_M
+        here = np.asarray(state[0], dtype=float)
+        zone = self.area.inner(self.inset_m + INSIDE_M + reach)
+        if zone.is_empty or zone.covers(Point(here)):
+            return None
+        lat, lon = self.area.to_geodetic(into(zone, here))
+        for speed in (waypoints[0].speed_mps, MIN_TURN_SPEED_MPS):
+            turn = replace(waypoints[0], lat_deg=lat, lon_deg=lon, speed_mps=speed)
+            candidate = (turn, *waypoints)
+            if self._excursion_m(candidate, state, steer) <= MODEL_TOLERANCE_M:
+                return candidate
+        return None
 
     # --- the rest of the Commander interface is the wrapped commander's -------------------
     @property

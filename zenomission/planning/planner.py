@@ -112,6 +112,11 @@ CURRENT_TRUST_S = 60.0
 #: Until then, the exploration's first stretch is cut as for a current this fraction of
 #: the speed (the bench's current family goes up to 0.3).
 UNKNOWN_CURRENT_RATIO = 0.3
+#: That stretch is what the vehicle flies in this many times CURRENT_TRUST_S. The samples
+#: on the turns at the cut legs' waypoints do not count, so in a cross-current the estimate
+#: can come later (131 s on the bench's lake current_2 at 0.3 m/s): a vehicle that reaches
+#: the end of the stretch without it has the next stretch cut too.
+UNKNOWN_STRETCH_TRUSTS = 1.5
 #: A vehicle that goes round patches slower than it cruises slows down to that speed when
 #: the readings' trend (over WARY_FIT_S) would reach sogliaAvvicinamento within its braking
 #: time plus WARY_LEAD_S, so that it meets a patch slow enough to turn along it; it speeds
@@ -258,6 +263,8 @@ class Planner:
         self._settled_t = 0.0
         #: The current (m/s) the exploration's legs were last cut for (see densify).
         self._legs_cut_for_mps = 0.0
+        #: Where the exploration's stretch cut for a current not yet known ends (Local m).
+        self._unknown_cut_end: tuple[float, float] | None = None
         self._course_rad: float | None = None
         self.last_nav_t: float | None = None
         #: Whether the vehicle has ever reported a speed (some report none: 0 always).
@@ -386,8 +393,37 @@ class Planner:
         if self.nav is None or self.nav.state not in ZENO_STATES or self.params.waypoint_stop:
             return pts
         step = max(MIN_LEG_M, CURVE_DEVIATION_M / (CURVE_FACTOR * UNKNOWN_CURRENT_RATIO))
-        reach = 1.5 * CURRENT_TRUST_S * self.params.speed_mps
-        return _cut_legs(pts, step, reach - math.dist(self.pos_local, pts[0]) if pts else 0.0)
+        reach = UNKNOWN_STRETCH_TRUSTS * CURRENT_TRUST_S * self.params.speed_mps
+        reach -= math.dist(self.pos_local, pts[0]) if pts else 0.0
+        # Where the cut stretch ends: the end of the last leg that starts within reach.
+        flown, self._unknown_cut_end = 0.0, None
+        for a, b in itertools.pairwise(pts):
+            if flown >= reach:
+                self._unknown_cut_end = a
+                break
+            flown += math.dist(a, b)
+        return _cut_legs(pts, step, reach)
+
+    def _recut_while_current_unknown(self) -> None:
+        """Exploring, at the end of the stretch cut for an unknown current with the current
+        not yet trusted: the rest of the exploration re-sent with its next stretch cut."""
+        end = self._unknown_cut_end
+        if (
+            end is None
+            or self.phase != "explore"
+            or self.replay
+            or self.commander.busy
+            or math.dist(end, self.pos_local) > MIN_LEG_M
+        ):
+            return
+        self._unknown_cut_end = None
+        rest = self.remaining_exploration()
+        if not rest:
+            return
+        pts = [self.pos_local, *(tuple(self.area.to_local(w.ll)) for w in rest)]
+        cut = self._cut_while_current_unknown(pts)[1:]  # type: ignore[arg-type]
+        self.event("current not known yet: the next stretch of the exploration cut as well")
+        self._send_exploration(self.waypoints(cut, self.exploring_speed_mps()))
 
     def densify(self, points_local_m: Sequence[tuple[float, float]]) -> list[tuple[float, float]]:
         """The points with legs cut to :meth:`leg_step_m` against the current (as they are
@@ -400,6 +436,8 @@ class Planner:
         """Exploring, re-send the rest of the exploration with legs cut for the current when
         it first matters, or has grown by half since the legs were last cut."""
         if self.current.trust_s < CURRENT_TRUST_S:  # leg_step_m() is None: cheapest first
+            if self._unknown_cut_end is not None:
+                self._recut_while_current_unknown()
             return
         if self.phase != "explore" or self.replay or not self.exploration or self.commander.busy:
             return
@@ -853,6 +891,12 @@ class Planner:
         (e.g. behind a patch that touches the border). Goes home if none is left."""
         if self.patches.is_empty:
             pts = [(float(p[0]), float(p[1])) for p in points_local_m]
+            if not self.area.inner(self.keep_m - KEEP_INSIDE_TOLERANCE_M).covers(
+                Point(self.pos_local)
+            ):
+                # Set out of the margin (by a current not yet measured): back in first, not
+                # along a leg that closes on the line only at its far end.
+                pts = self._route_start(self.keep_m)[1] + pts
             self._send_exploration(
                 self.waypoints(self.densify([self.pos_local, *pts])[1:], self.exploring_speed_mps())
             )
