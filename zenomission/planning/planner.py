@@ -421,7 +421,7 @@ class Planner:
         if not rest:
             return
         pts = [self.pos_local, *(tuple(self.area.to_local(w.ll)) for w in rest)]
-        cut = self._cut_while_current_unknown(pts)[1:]  # type: ignore[arg-type]
+        cut = self._cut_while_current_unknown(pts)[1:]
         self.event("current not known yet: the next stretch of the exploration cut as well")
         self._send_exploration(self.waypoints(cut, self.exploring_speed_mps()))
 
