@@ -146,6 +146,18 @@ def test_a_slow_vehicle_set_out_by_a_current_not_yet_measured_is_kept_inside(
     assert doc["score"]["time_outside_area_s"] <= 5.0, doc["score"]
 
 
+def test_a_stretch_cut_for_an_unknown_current_is_not_re_cut_across_a_patch(
+    tmp_path: Path,
+) -> None:
+    """The bench's reach round_5 at 1.0 m/s: the patch is found and gone round before the
+    current is estimated (it is estimated only while exploring). Passing the end of the
+    first cut stretch later, the exploration was re-cut as it was first planned, not routed
+    round the patch: the vehicle crossed it 4.06 m deep, its detection held off by the
+    patch being known. A stretch is re-cut only while it is the one being flown."""
+    doc = bench_summary(tmp_path, "round", "reach", "round_5", RobustTracker(), speed_mps=1.0)
+    assert doc["score"]["max_intrusion_m"] <= 1.0, doc["score"]
+
+
 @pytest.mark.parametrize("scenario", ["round", "border"])
 def test_the_faithful_tracker_guarded_stays_in_the_area(scenario: str) -> None:
     """The seed tracker explores through the vertices and reverses at the border, as the

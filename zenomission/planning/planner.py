@@ -411,6 +411,7 @@ class Planner:
         if (
             end is None
             or self.phase != "explore"
+            or not self.patches.is_empty
             or self.replay
             or self.commander.busy
             or math.dist(end, self.pos_local) > MIN_LEG_M
@@ -528,6 +529,10 @@ class Planner:
     def set_phase(self, phase: str, note: str = "") -> None:
         """Change phase, logging it."""
         if phase != self.phase:
+            # The stretch cut for an unknown current is no longer what is flown: an
+            # exploration resumed later is routed round the patches, and re-cut from there
+            # only by the current once estimated.
+            self._unknown_cut_end = None
             if self.phase == "explore" and self.exploration:
                 self.explore_k = self._exploration_ahead()
             self.event(f"phase {self.phase} -> {phase}" + (f": {note}" if note else ""))
