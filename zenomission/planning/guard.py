@@ -134,6 +134,11 @@ class Guard:
             )
         self.inner.replace(self._kept_in(self._back_in_first(safe), steer), steer)
 
+    def _back_in_reach_m(self) -> float:
+        """How far (m) a waypoint sent to bring the vehicle in lies from it: BACK_IN_M past
+        its acceptance radius (nearer, it would count as reached where it stands)."""
+        return (self.model or VehicleModel()).accept_radius_m + BACK_IN_M
+
     def _back_in_first(self, waypoints: tuple[Waypoint, ...]) -> tuple[Waypoint, ...]:
         """``waypoints`` with the first moved BACK_IN_M past the vehicle's acceptance radius
         inside the area when the vehicle, having been inside, is now on its border (within
@@ -151,7 +156,7 @@ class Guard:
             return waypoints
         # On the border too: each list it reaches where it stands creeps it a little further
         # the way it faces (the faithful tracker's turns re-sent at the border).
-        reach = (self.model or VehicleModel()).accept_radius_m + BACK_IN_M
+        reach = self._back_in_reach_m()
         first = np.asarray(self.area.to_local(waypoints[0].ll), dtype=float)
         here = np.asarray(pos, dtype=float)
         if not self.been_inside or float(np.hypot(*(first - here))) > reach:
@@ -280,7 +285,7 @@ class Guard:
         model flying that stays in; else None. A vehicle standing at the border facing out
         turns on the spot while its waypoint is behind it, and sets off along the border,
         not across it: a waypoint off to one side would have it set off outwards."""
-        reach = (self.model or VehicleModel()).accept_radius_m + BACK_IN_M
+        reach = self._back_in_reach_m()
         here = np.asarray(state[0], dtype=float)
         zone = self.area.inner(self.inset_m + INSIDE_M + reach)
         if zone.is_empty or zone.covers(Point(here)):
