@@ -350,13 +350,65 @@ def test_a_vehicle_on_the_border_is_sent_back_in_before_it_creeps_out() -> None:
     assert any("on the border and would stand there" in text for text in logs)
 
 
-@pytest.mark.parametrize("stem", ["border_1", "border_6", "noise5_3"])
+@pytest.mark.parametrize("stem", ["border_1", "border_6", "noise5_3", "noise2_0"])
 def test_the_faithful_tracker_guarded_never_leaves_the_bench_reach(
     tmp_path: Path, stem: str
 ) -> None:
-    """The three bench missions on which the guarded seed tracker still had time outside:
-    a turn from the border facing out (0.35 and 0.42 m), a creep on the border, and a way
-    home along the border itself (59 s at 2 mm)."""
+    """The bench missions on which the guarded seed tracker had time outside: a turn from
+    the border facing out (0.35 and 0.42 m), a creep on the border, a way home along the
+    border itself (59 s at 2 mm), and a corner of the way home 2 cm inside the border
+    (3 s at 2.6 mm: the model turned there a step's travel from where the vehicle did)."""
     family = stem.rsplit("_", 1)[0]
     doc = bench_summary(tmp_path, family, "reach", stem, SeedTracker())
     assert doc["score"]["time_outside_area_s"] == 0.0, doc["score"]
+
+
+def test_a_flight_begun_within_the_margin_counts_going_further_out() -> None:
+    """The model's excursions are counted from the first moment inside the area shrunk
+    by the margin (a launch from the shore is not one). A vehicle standing 2 cm inside
+    the border, within the guard's margin, that sets off along it and drifts out was
+    counted as never in: 0 (the bench's reach border_6, seed tracker, 0.03 m out). What
+    counts there is how much further out than it began it goes; a launch heading in
+    and a vehicle flying straight in from the band still count 0."""
+    from zenomission.estimate import excursion_leg_m
+    from zenomission.sim.vehicle import VehicleModel
+
+    small = load_params(ROOT / "tests/data/small/small.yaml").params
+    assert small is not None
+    area = small.area
+    mid, side, inward = _side_frame(area)
+    here = mid + 0.02 * inward
+    along = math.atan2(side[1], side[0])
+    # Facing along the border, its next waypoint slightly outside the shrunk area's edge
+    # and a little behind the border: the turn towards it takes the vehicle out.
+    away = [mid + 6.0 * side - 0.3 * inward, mid + 12.0 * side + 3.0 * inward]
+    out, _ = excursion_leg_m(
+        [tuple(p) for p in away], tuple(here), along, area, 0.5, VehicleModel(), inset_m=0.07
+    )
+    bare, _ = excursion_leg_m(
+        [tuple(p) for p in away], tuple(here), along, area, 0.5, VehicleModel()
+    )
+    assert out >= bare > 0.0
+    straight_in = [mid + 5.0 * inward]
+    towards = math.atan2(inward[1], inward[0])
+    flown, _ = excursion_leg_m(
+        [tuple(p) for p in straight_in],
+        tuple(here),
+        towards,
+        area,
+        0.5,
+        VehicleModel(),
+        inset_m=0.07,
+    )
+    assert flown == 0.0
+    shore = mid - 2.0 * inward
+    launch, _ = excursion_leg_m(
+        [tuple(p) for p in straight_in],
+        tuple(shore),
+        towards,
+        area,
+        0.5,
+        VehicleModel(),
+        inset_m=0.07,
+    )
+    assert launch == 0.0

@@ -82,7 +82,8 @@ def excursion_leg_m(
     ``yaw_local_rad``, in water moving at ``current_mps`` (Local m/s), moving at
     ``start_speed_mps`` (m/s) to begin with, as a ``steered`` stretch or a mission (0 if it
     stays in; counted from the first moment inside: a launch on the shore is not an
-    excursion), and the index of the point it was flying to when farthest out (0: on the
+    excursion; one begun within ``inset_m`` of the border counts, until then, how much
+    further out it goes), and the index of the point it was flying to when farthest out (0: on the
     turn onto the list from where it is)."""
     if not len(points_local_m):
         return 0.0, 0
@@ -145,12 +146,20 @@ def _excursion_m(
     xy = np.asarray(track)
     zone = area.inner(inset_m) if inset_m > 0 else area.polygon
     inside = shapely.contains_xy(zone, xy[:, 0], xy[:, 1])
-    if not inside.any():
-        return 0.0, 0
-    first_in = int(np.argmax(inside))
+    first_in = int(np.argmax(inside)) if inside.any() else len(inside)
+    worst_m, worst_leg = 0.0, 0
+    if first_in > 0 and area.polygon.covers(shapely.Point(start_local_m)):
+        # Begun inside the area but not the zone (within inset_m of the border): until it
+        # is in the zone, what counts is going further out than it began.
+        pre = shapely.distance(zone, shapely.points(xy[:first_in, 0], xy[:first_in, 1]))
+        pre = pre - zone.distance(shapely.Point(start_local_m))
+        k = int(np.argmax(pre))
+        if pre[k] > 0:
+            worst_m, worst_leg = float(pre[k]), legs[k]
     out = np.flatnonzero(~inside[first_in:]) + first_in
-    if not len(out):
-        return 0.0, 0
-    d = shapely.distance(zone, shapely.points(xy[out, 0], xy[out, 1]))
-    worst = int(np.argmax(d))
-    return float(d[worst]), legs[int(out[worst])]
+    if len(out):
+        d = shapely.distance(zone, shapely.points(xy[out, 0], xy[out, 1]))
+        k = int(np.argmax(d))
+        if d[k] > worst_m:
+            worst_m, worst_leg = float(d[k]), legs[int(out[k])]
+    return worst_m, worst_leg

@@ -13,7 +13,9 @@ A waypoint inside the area can still carry the vehicle out of it: one on the bor
 sharp corner, or a reversal at the border (the faithful tracker's), is overshot by about
 the vehicle's turning radius. Given the vehicle's state and model, the guard flies each
 list with the stubs' vehicle model first; if that flight comes nearer the border than
-``MODEL_MARGIN_M`` less ``MODEL_TOLERANCE_M`` (1 cm: the model does not know the water
+``MODEL_MARGIN_M`` plus a step's travel (a waypoint counts as reached at the first step
+within its radius, so the model's turn for the next leg may start up to a step away from
+the vehicle's) less ``MODEL_TOLERANCE_M`` (1 cm: the model does not know the water
 exactly) on the turn onto the list from where the vehicle is (a U-turn at speed near
 the border), the first leg is flown slower (``TURN_SLOWDOWNS``), or, for a vehicle
 standing at the border facing out, after a first waypoint straight inwards; otherwise,
@@ -35,7 +37,7 @@ import numpy as np
 from shapely.geometry import Point
 
 from zenomission.area import WorkArea
-from zenomission.estimate import VehicleModel, excursion_leg_m
+from zenomission.estimate import STEP_S, VehicleModel, excursion_leg_m
 from zenomission.mission import Waypoint
 from zenomission.planning.command import Commander, CommandStats
 from zenomission.route import into
@@ -198,7 +200,9 @@ class Guard:
             steered=steer,
             # Within MODEL_TOLERANCE_M of the area shrunk by MODEL_MARGIN_M: inside the area
             # by a centimetre, for what the model does not know (the current as estimated).
-            inset_m=self.nav_m + MODEL_MARGIN_M,
+            # A waypoint is reached at the first step within its radius: where the turn for
+            # the next one starts is known to a step's travel, and so is that leg's line.
+            inset_m=self.nav_m + MODEL_MARGIN_M + STEP_S * max(w.speed_mps for w in waypoints),
         )
 
     def _kept_in(self, waypoints: tuple[Waypoint, ...], steer: bool) -> tuple[Waypoint, ...]:
@@ -230,21 +234,8 @@ class Guard:
                     " on the turn onto the list: it first turns inwards where it stands"
                 )
                 return turned
-        first, inset, kept = out, self.inset_m, waypoints
-        # The waypoints nearest the border are moved in first, however far in they are
-        # (a corner 2 m in is overshot by a 4 m turning radius).
-        border = self.area.polygon.exterior
-        nearest = min(border.distance(Point(self.area.to_local(w.ll))) for w in waypoints)
-        inset = max(inset, nearest)
-        for _ in range(MODEL_TRIES):
-            inset += out + INSIDE_M
-            moved_in, moved = clamp_into_area(waypoints, self.area, inset)
-            if not moved:
-                break  # nothing that near the border: the excursion is the turn onto it
-            kept = moved_in
-            out = self._excursion_m(kept, state, steer)
-            if out <= MODEL_TOLERANCE_M:
-                break
+        first = out
+        kept, out, inset = self._moved_in(waypoints, state, steer, out)
         changed = sum(a != b for a, b in zip(kept, waypoints, strict=True))
         self.clamped += changed
         what = (
@@ -277,14 +268,44 @@ class Guard:
         )
         return kept
 
+    def _moved_in(
+        self,
+        waypoints: tuple[Waypoint, ...],
+        state: VehicleState,
+        steer: bool,
+        out_m: float,
+        before: tuple[Waypoint, ...] = (),
+    ) -> tuple[tuple[Waypoint, ...], float, float]:
+        """``waypoints`` with those near the border moved further in, up to MODEL_TRIES
+        times, until the model flying them (after ``before``, left as they are) stays in;
+        with how far (m) it still leaves the area (``out_m`` as flown before) and the inset
+        (m) they were last moved to."""
+        kept = waypoints
+        # The waypoints nearest the border are moved in first, however far in they are
+        # (a corner 2 m in is overshot by a 4 m turning radius).
+        border = self.area.polygon.exterior
+        nearest = min(border.distance(Point(self.area.to_local(w.ll))) for w in waypoints)
+        inset = max(self.inset_m, nearest)
+        for _ in range(MODEL_TRIES):
+            inset += out_m + INSIDE_M
+            moved_in, moved = clamp_into_area(waypoints, self.area, inset)
+            if not moved:
+                break  # nothing that near the border: the excursion is the turn onto it
+            kept = moved_in
+            out_m = self._excursion_m((*before, *kept), state, steer)
+            if out_m <= MODEL_TOLERANCE_M:
+                break
+        return kept, out_m, inset
+
     def _turned_in_first(
         self, waypoints: tuple[Waypoint, ...], state: VehicleState, steer: bool
     ) -> tuple[Waypoint, ...] | None:
         """``waypoints`` after a first one straight in from the border, BACK_IN_M past the
         acceptance radius (at the first leg's speed, else at MIN_TURN_SPEED_MPS), if the
-        model flying that stays in; else None. A vehicle standing at the border facing out
-        turns on the spot while its waypoint is behind it, and sets off along the border,
-        not across it: a waypoint off to one side would have it set off outwards."""
+        model flying that stays in (the list's own waypoints moved in if it leaves the area
+        further on); else None. A vehicle standing at the border facing out turns on the
+        spot while its waypoint is behind it, and sets off along the border, not across it:
+        a waypoint off to one side would have it set off outwards."""
         reach = self._back_in_reach_m()
         here = np.asarray(state[0], dtype=float)
         zone = self.area.inner(self.inset_m + INSIDE_M + reach)
@@ -294,8 +315,13 @@ class Guard:
         for speed in (waypoints[0].speed_mps, MIN_TURN_SPEED_MPS):
             turn = replace(waypoints[0], lat_deg=lat, lon_deg=lon, speed_mps=speed)
             candidate = (turn, *waypoints)
-            if self._excursion_m(candidate, state, steer) <= MODEL_TOLERANCE_M:
+            out, leg = self._excursion_leg(candidate, state, steer)
+            if out <= MODEL_TOLERANCE_M:
                 return candidate
+            if leg > 0:  # in by the turn, out at a corner of the list further on
+                rest, out, _ = self._moved_in(waypoints, state, steer, out, before=(turn,))
+                if out <= MODEL_TOLERANCE_M:
+                    return (turn, *rest)
         return None
 
     # --- the rest of the Commander interface is the wrapped commander's -------------------
