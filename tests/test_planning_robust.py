@@ -177,6 +177,40 @@ def test_inside_the_patch_the_tracker_heads_down_the_gradient(lake: Params) -> N
     assert a1 < 30.0 - 1.4 and abs(b1 - 40.0) < 0.1 and a2 < a1
 
 
+def test_inside_the_patch_standing_the_tracker_heads_back_where_it_was_below_the_level(
+    lake: Params,
+) -> None:
+    """Deep inside and standing (its last readings all from one spot: no gradient to fit,
+    as for a vehicle that stands through each replacement, bench lake noise5_2 at
+    1.0 m/s: 1.13 m in), the leg heads for the last place it was below the level tracked,
+    not round in the law's circles."""
+    from zenomission.nav import NavStatus
+    from zenomission.planning.planner import Fly
+
+    tracker = RobustTracker()
+    planner = Planner(lake, tracker, Quiet(), lambda t, s: None)
+    planner.nav = NavStatus(10.0, *lake.recovery_ll_deg, 0.0, 0.0, 0.1, "RUNNING", 0)
+    planner.t_s = 10.0
+    for k in range(40):
+        planner.recent.append((10.0 - 3.9 + k * 0.1, 70.0, 30.0, 40.0))
+    level = tracker._level(planner)
+    # Below the level 3 m off along -b, then in along +b to where it stands.
+    tracker.samples = [(30.0, 37.0, level - 5.0, 0.0), (30.0, 39.7, level + 10.0, 2.7)]
+    planner.pos_local = (30.0, 40.0)
+    leg = tracker._leg(planner, "circumnavigate")
+    assert isinstance(leg, Fly)
+    (a1, b1), (_, b2) = leg.points_local_m
+    assert abs(a1 - 30.0) < 0.01 and b1 < 40.0 - 1.4 and b2 < b1
+
+
+def test_standing_inside_the_patch_at_1_m_s_the_vehicle_backs_out(tmp_path: Path) -> None:
+    """The bench's lake noise5_2 at 1.0 m/s: in from the approach and standing through
+    each replacement, the vehicle crept 1.13 m into the patch while the law turned it on
+    the spot; heading back to where it was below the level, it stays within 1 m."""
+    doc = bench_summary(tmp_path, "noise5", "lake", "noise5_2", RobustTracker(), speed_mps=1.0)
+    assert doc["score"]["max_intrusion_m"] <= 1.0, doc["score"]
+
+
 def _planner(lake: Params, pos: tuple[float, float]) -> Planner:
     planner = Planner(lake, RobustTracker(), Quiet(), lambda t, s: None)
     planner.pos_local = pos

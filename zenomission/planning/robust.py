@@ -130,6 +130,14 @@ def arc_points(
     return out
 
 
+#: A vehicle inside the patch slower than this fraction of the tracking speed (standing
+#: through replacements) heads for a place below the level at least BACK_OUT_MIN_M (m)
+#: and at most BACK_OUT_MAX_M away.
+BACK_OUT_BELOW_SPEED = 0.5
+BACK_OUT_MIN_M = 0.5
+BACK_OUT_MAX_M = 5.0
+
+
 @dataclass
 class RobustTracker:
     """Sliding-mode contour following with border turn-back (see the module docstring)."""
@@ -373,9 +381,19 @@ class RobustTracker:
             # Inside the soglia region: straight down the gradient of the recent readings,
             # when they span enough of the plane to show it (turning alone can circle inside).
             down = self._downhill(planner)
+            back = None
+            if down is None and planner.speed_mps < BACK_OUT_BELOW_SPEED * speed:
+                back = self._back_out(planner)
+                down = back[:2] if back is not None else None
             if down is not None:
                 pts = [(a + d * down[0], b + d * down[1]) for d in self.lookahead_m]
                 if all(inner.covers(Point(p)) for p in pts):
+                    if back is not None:
+                        # The track flown since is flown again the other way: no loop
+                        # round the patch closes on it.
+                        for k, (_, _, run) in enumerate(self.loop):
+                            if run >= back[2]:
+                                self.loop_open[k] = False
                     return self._planned(planner, pts, 0.0, True, phase)
         escape = omega * self.direction <= -self.omega_max_rps * 0.999
         heading = planner.yaw_local_rad
@@ -647,6 +665,22 @@ class RobustTracker:
         (_, ga, gb), *_ = np.linalg.lstsq(design, recent[:, 1], rcond=None)
         norm = math.hypot(ga, gb)
         return (-ga / norm, -gb / norm) if norm > 1e-9 else None
+
+    def _back_out(self, planner: Planner) -> tuple[float, float, float] | None:
+        """Unit Local vector (a, b) towards the last place (at least BACK_OUT_MIN_M, at most
+        BACK_OUT_MAX_M away) where the readings were below the level tracked, and how far
+        (m) the vehicle had travelled round the patch there; None if none is remembered:
+        the way out for a vehicle inside the patch that moves too little for the readings
+        to show a gradient (one standing through replacements, turning on the spot)."""
+        level = self._level(planner)
+        a, b = planner.pos_local
+        for pa, pb, c, run in reversed(self.samples):
+            d = math.hypot(pa - a, pb - b)
+            if d > BACK_OUT_MAX_M:
+                break
+            if c < level and d >= BACK_OUT_MIN_M:
+                return ((pa - a) / d, (pb - b) / d, run)
+        return None
 
     def _border(self, planner: Planner, ahead: list[tuple[float, float]]) -> Step:
         c, _ = self._estimate(planner)
