@@ -379,36 +379,23 @@ def test_a_flight_begun_within_the_margin_counts_going_further_out() -> None:
     mid, side, inward = _side_frame(area)
     here = mid + 0.02 * inward
     along = math.atan2(side[1], side[0])
-    # Facing along the border, its next waypoint slightly outside the shrunk area's edge
-    # and a little behind the border: the turn towards it takes the vehicle out.
+
+    def flown(points: list[np.ndarray], start: np.ndarray, yaw: float, inset_m: float) -> float:
+        return excursion_leg_m(
+            [tuple(p) for p in points],
+            tuple(start),
+            yaw,
+            area,
+            0.5,
+            VehicleModel(),
+            inset_m=inset_m,
+        )[0]
+
+    # Facing along the border, its next waypoint 0.3 m beyond it: the turn towards it
+    # takes the vehicle out.
     away = [mid + 6.0 * side - 0.3 * inward, mid + 12.0 * side + 3.0 * inward]
-    out, _ = excursion_leg_m(
-        [tuple(p) for p in away], tuple(here), along, area, 0.5, VehicleModel(), inset_m=0.07
-    )
-    bare, _ = excursion_leg_m(
-        [tuple(p) for p in away], tuple(here), along, area, 0.5, VehicleModel()
-    )
-    assert out >= bare > 0.0
+    assert flown(away, here, along, 0.07) >= flown(away, here, along, 0.0) > 0.0
     straight_in = [mid + 5.0 * inward]
     towards = math.atan2(inward[1], inward[0])
-    flown, _ = excursion_leg_m(
-        [tuple(p) for p in straight_in],
-        tuple(here),
-        towards,
-        area,
-        0.5,
-        VehicleModel(),
-        inset_m=0.07,
-    )
-    assert flown == 0.0
-    shore = mid - 2.0 * inward
-    launch, _ = excursion_leg_m(
-        [tuple(p) for p in straight_in],
-        tuple(shore),
-        towards,
-        area,
-        0.5,
-        VehicleModel(),
-        inset_m=0.07,
-    )
-    assert launch == 0.0
+    assert flown(straight_in, here, towards, 0.07) == 0.0
+    assert flown(straight_in, mid - 2.0 * inward, towards, 0.07) == 0.0  # a launch

@@ -83,8 +83,8 @@ def excursion_leg_m(
     ``start_speed_mps`` (m/s) to begin with, as a ``steered`` stretch or a mission (0 if it
     stays in; counted from the first moment inside: a launch on the shore is not an
     excursion; one begun within ``inset_m`` of the border counts, until then, how much
-    further out it goes), and the index of the point it was flying to when farthest out (0: on the
-    turn onto the list from where it is)."""
+    further out it goes), and the index of the point it was flying to when farthest out
+    (0: on the turn onto the list from where it is)."""
     if not len(points_local_m):
         return 0.0, 0
     return _excursion_m(
