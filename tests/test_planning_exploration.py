@@ -56,3 +56,14 @@ def test_clessidra_rombo_is_still_there(bare: dict[str, tuple[Path, Path]]) -> N
     assert any("exploring the part not yet covered" in t for t in texts)
     doc = summary(result)
     assert doc["finished"] and doc["exploration"]["area_coverage"] >= 0.95
+
+
+def test_slowing_down_on_the_way_round_a_patch_keeps_the_route_round_it(tmp_path: Path) -> None:
+    """The bench's reach round_4 at 1.5 m/s: the sweep of what was not covered is routed
+    round the patch gone round; re-sent at the contour speed where the readings rose, it
+    was re-sent from the leg nearest the vehicle, a later one, and flown straight across
+    the patch (1.45 m in). Re-sent from the leg the vehicle is on, it keeps out."""
+    from conftest import bench_summary
+
+    doc = bench_summary(tmp_path, "round", "reach", "round_4", RobustTracker(), speed_mps=1.5)
+    assert doc["score"]["max_intrusion_m"] <= 1.0, doc["score"]

@@ -257,8 +257,9 @@ class Planner:
         #: Exploring at the contour speed (readings rising, see WARY_LEAD_S).
         self.wary = False
         self._wary_t = 0.0
-        #: The exploration list last uploaded.
+        #: The exploration list last uploaded, and where the vehicle was then (Local m).
         self._sent: tuple[Waypoint, ...] = ()
+        self._sent_from = (0.0, 0.0)
         #: No current samples before this time (s): the vehicle is changing speed.
         self._settled_t = 0.0
         #: The current (m/s) the exploration's legs were last cut for (see densify).
@@ -507,7 +508,7 @@ class Planner:
 
     def _send_exploration(self, waypoints: tuple[Waypoint, ...]) -> None:
         """Upload an exploration list (and remember it, see :meth:`_respeed`)."""
-        self._sent = waypoints
+        self._sent, self._sent_from = waypoints, self.pos_local
         self.commander.replace(waypoints)
 
     def _respeed(self) -> None:
@@ -515,8 +516,10 @@ class Planner:
         to, at :meth:`exploring_speed_mps`."""
         if not self._sent:
             return
-        pts = np.array([self.area.to_local(w.ll) for w in self._sent])
-        k = self._leg_ahead(pts, 0)
+        # The leg from where the list was sent counts: on its way to the list's first
+        # waypoint (routed round a patch), the vehicle may be nearer a later leg.
+        pts = np.array([self._sent_from] + [self.area.to_local(w.ll) for w in self._sent])
+        k = max(0, self._leg_ahead(pts, 0) - 1)
         speed = self.exploring_speed_mps() or self.params.speed_mps
         self._send_exploration(
             tuple(dataclasses.replace(w, speed_mps=speed) for w in self._sent[k:])
