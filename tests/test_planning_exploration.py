@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import bench_summary
 from zenomission.bench.families import write_suite
 from zenomission.estimate import estimate_duration_s, vehicle_model
 from zenomission.params import load_params
@@ -63,7 +64,5 @@ def test_slowing_down_on_the_way_round_a_patch_keeps_the_route_round_it(tmp_path
     round the patch gone round; re-sent at the contour speed where the readings rose, it
     was re-sent from the leg nearest the vehicle, a later one, and flown straight across
     the patch (1.45 m in). Re-sent from the leg the vehicle is on, it keeps out."""
-    from conftest import bench_summary
-
     doc = bench_summary(tmp_path, "round", "reach", "round_4", RobustTracker(), speed_mps=1.5)
     assert doc["score"]["max_intrusion_m"] <= 1.0, doc["score"]

@@ -499,3 +499,18 @@ def test_a_union_of_patches_with_a_sliver_in_it_still_has_a_way_out(lake: Params
         assert rule(patches, np.array([1.0, 0.0]), np.array([5.0, 0.0]))  # out of it
         sliver_only = GeometryCollection([LineString([(0.0, 0.0), (1.0, 1.0)])])
         assert rule(sliver_only, np.array([-1.0, 1.0]), np.array([2.0, -1.0]))
+
+
+def test_a_fast_boat_goes_round_a_border_patch_as_near_the_border_as_zeno(
+    tmp_path: Path,
+) -> None:
+    """The bench's lake border_1 at 1.5 m/s: going round at the 0.5 m/s contour speed, the
+    tracker kept at the border the 3 m more that the exploration's 1.5 m/s corners need,
+    never saw the patch's edge along the border (area 17 % short); the return held 3 m
+    further in too (2.9 m from the recovery point). Neither needs the cruise's corners'
+    margin."""
+    doc = bench_summary(tmp_path, "border", "lake", "border_1", RobustTracker(), speed_mps=1.5)
+    sc = doc["score"]
+    assert doc["circumnavigation"]["completed"], doc["circumnavigation"]
+    assert abs(sc["patches"][0]["area_error"]) <= 0.15, sc["patches"]
+    assert sc["final_distance_to_recovery_m"] <= 2.0 and sc["max_outside_m"] == 0.0, sc

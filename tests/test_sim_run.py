@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import DATA, ROOT, run_cli
+from conftest import DATA, ROOT, bench_summary, run_cli
 from zenomission.params import Params, load_params
 from zenomission.planning.robust import RobustTracker
 from zenomission.planning.seed import SeedTracker
@@ -91,6 +91,16 @@ def test_a_fast_boat_slows_down_for_the_patch_and_goes_round_it_at_the_contour_s
     phase = np.asarray(result.phase[1:])
     assert v[phase == "circumnavigate"].max() <= 0.55
     assert v[phase == "explore"].max() >= 1.45
+
+
+def test_a_fast_boat_brakes_at_the_first_sign_of_a_small_patch(tmp_path: Path) -> None:
+    """The bench's reach noise2_2 at 1.5 m/s: a 3 m blob read with 2 % noise rises from
+    2 % to the level in 3 m, and braking to the contour speed takes 4 m. Slowing down only
+    once the trend could be extrapolated through the noise (at 16 %), it stopped 1.76 m
+    in; slowing where the readings first stand above the water behind, it stays out."""
+    doc = bench_summary(tmp_path, "noise2", "reach", "noise2_2", RobustTracker(), speed_mps=1.5)
+    sc = doc["score"]
+    assert sc["max_intrusion_m"] <= 1.0 and doc["circumnavigation"]["completed"], sc
 
 
 def test_no_patch_explores_and_comes_home(lake: Params) -> None:

@@ -126,6 +126,14 @@ WARY_FIT_S = 1.0
 WARY_LEAD_S = 2.0
 WARY_CLEAR_S = 5.0
 WARY_CLEAR_FRACTION = 0.25
+#: A vehicle that needs more than WARY_RISE_BRAKING_M to brake to the contour speed also
+#: slows down at the first sign of a patch, a trend too faint to extrapolate through the
+#: noise: the last WARY_FIT_S of readings WARY_RISE_SIGMAS standard errors (and at least
+#: WARY_RISE_MIN_PCT) above those of the seconds before, the water it came through. At
+#: 1.5 m/s it brakes over 4 m, more than a small patch's edge from 2 % to the level.
+WARY_RISE_BRAKING_M = 2.0
+WARY_RISE_SIGMAS = 3.0
+WARY_RISE_MIN_PCT = 1.5
 
 
 @dataclass(frozen=True)
@@ -477,6 +485,28 @@ class Planner:
         sd = math.sqrt(self.noise_var / len(t) * (1.0 + ahead * ahead / max(t.var(), 1e-6)))
         return float(now + max(0.0, slope) * ahead - 2.0 * sd)
 
+    def _braking_m(self) -> float:
+        """How far (m) the vehicle goes braking from its cruise to the contour speed."""
+        v0, v1 = self.params.speed_mps, self.params.contour_speed_mps
+        return max(0.0, v0 * v0 - v1 * v1) / (2.0 * self.params.accel_mps2)
+
+    def _rising_from_background(self) -> bool:
+        """Whether the last WARY_FIT_S of readings stand above those before them (the
+        readings kept, up to 8 s) by WARY_RISE_SIGMAS standard errors and
+        WARY_RISE_MIN_PCT, for a vehicle that brakes over more than WARY_RISE_BRAKING_M;
+        the spread is the earlier readings' own (clipped at 0 %, they are not Gaussian)."""
+        if self._braking_m() <= WARY_RISE_BRAKING_M:
+            return False
+        now = [r[1] for r in self.recent if r[0] >= self.t_s - WARY_FIT_S]
+        before = [r[1] for r in self.recent if r[0] < self.t_s - 1.5 * WARY_FIT_S]
+        if len(now) < 5 or len(before) < 10:
+            return False
+        sd = float(np.std(before))
+        rise = sum(now) / len(now) - sum(before) / len(before)
+        return rise >= max(
+            WARY_RISE_MIN_PCT, WARY_RISE_SIGMAS * sd * math.sqrt(1 / len(now) + 1 / len(before))
+        )
+
     def _check_wary(self) -> None:
         """Exploring, slow down to the contour speed where the readings are rising towards
         sogliaAvvicinamento, and speed up again where they have fallen (see WARY_LEAD_S);
@@ -487,7 +517,7 @@ class Planner:
         level = 100.0 * self.params.soglia_avvicinamento
         if not self.wary:
             ahead = self._rising_to()
-            if ahead is None or ahead < level:
+            if (ahead is None or ahead < level) and not self._rising_from_background():
                 return
             self.wary, self._wary_t = True, self.t_s
             self.event(f"readings rising ({self.recent[-1][1]:.0f} %): exploring at {slow:g} m/s")
@@ -1333,8 +1363,10 @@ class Planner:
         # a vehicle holding position there would wander outside by its own jitter.
         # A vehicle steering by a wrong position holds where it believes the point is: half
         # the navigation uncertainty further in keeps it inside but for the worst errors.
+        # The margin of the cruise speed's corners is not: the last stretch is flown slowly.
         nav_m = HOLD_INSIDE_NAV_FRACTION * self.params.nav_uncertainty_m
-        inside = min(clearance, max(HOLD_INSIDE_M, HOLD_INSIDE_FRACTION * clearance, nav_m))
+        base = self.params.clearance_m
+        inside = min(base, max(HOLD_INSIDE_M, HOLD_INSIDE_FRACTION * base, nav_m))
         hold = into(self.area.inner(inside), np.asarray(rec, dtype=float))
         hold_pt = (float(hold[0]), float(hold[1]))
         if math.dist(pts[-1], hold_pt) > 0.01:

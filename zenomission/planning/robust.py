@@ -369,14 +369,7 @@ class RobustTracker:
             # border counts as reached (turn back along the track).
             self.squeezing_at = -math.inf
             return self._border(planner, [])
-        # Following the contour, the vehicle may use half the border clearance: a patch
-        # near a vertex leaves a gap narrower than clearance + standoff. The corners of
-        # the exploration's cruise speed need their margin only if it goes round at it.
-        p = planner.params
-        corners = planner.corner_margin_m if p.contour_speed_mps >= p.speed_mps else 0.0
-        inner = planner.area.inner(
-            self.border_fraction * p.border_clearance_m + p.nav_uncertainty_m + corners
-        )
+        inner = self._inner(planner)
         if c >= 100.0 * planner.params.soglia:
             # Inside the soglia region: straight down the gradient of the recent readings,
             # when they span enough of the plane to show it (turning alone can circle inside).
@@ -682,6 +675,29 @@ class RobustTracker:
                 return ((pa - a) / d, (pb - b) / d, run)
         return None
 
+    @staticmethod
+    def _corners_m(planner: Planner) -> float:
+        """The margin (m) the exploration's corners at the cruise speed need, if the
+        vehicle goes round patches at that speed too; 0 if it goes round slower."""
+        p = planner.params
+        return planner.corner_margin_m if p.contour_speed_mps >= p.speed_mps else 0.0
+
+    def _inner(self, planner: Planner) -> BaseGeometry:
+        """The part of the area (Local m) the vehicle keeps to following the contour: it
+        may use half the border clearance (a patch near a vertex leaves a gap narrower
+        than clearance + standoff)."""
+        p = planner.params
+        return planner.area.inner(
+            self.border_fraction * p.border_clearance_m
+            + p.nav_uncertainty_m
+            + self._corners_m(planner)
+        )
+
+    def _kept(self, planner: Planner) -> BaseGeometry:
+        """The part of the area (Local m) the vehicle keeps to at the border, squeezing
+        past a patch or turning back: the full clearance (see :meth:`_corners_m`)."""
+        return planner.area.inner(planner.params.clearance_m + self._corners_m(planner))
+
     def _border(self, planner: Planner, ahead: list[tuple[float, float]]) -> Step:
         c, _ = self._estimate(planner)
         if self.start is not None and c < self.squeeze_limit * 100.0 * planner.params.soglia:
@@ -692,7 +708,7 @@ class RobustTracker:
                 self.squeezing_at = self.travelled_m
                 planner.event("border reached below soglia: squeezing between patch and border")
             if self.travelled_m - self.squeezing_at < self.squeeze_m:
-                inner = planner.area.inner(planner.keep_m)
+                inner = self._kept(planner)
                 near = [into(inner, np.asarray(p)) for p in ahead]
                 pts = [(float(q[0]), float(q[1])) for q in near]
                 reach = max((math.dist(p, planner.pos_local) for p in pts), default=0.0)
@@ -728,7 +744,7 @@ class RobustTracker:
             # (the exploration leg that led here).
             level = self._level(planner)
             back = []
-            inner = planner.area.inner(planner.keep_m)
+            inner = self._kept(planner)
             for _, c, pa, pb in reversed(planner.recent):
                 if (
                     c < level
@@ -739,7 +755,7 @@ class RobustTracker:
                     if len(back) == 2:
                         break
         if not back:
-            inner = planner.area.inner(planner.keep_m)
+            inner = self._kept(planner)
             centre = inner.representative_point()
             d = math.dist((centre.x, centre.y), here)
             back = [
