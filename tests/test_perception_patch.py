@@ -103,17 +103,23 @@ def test_a_steady_track_that_barely_weaves_still_gives_the_level(sx: float, sy: 
     assert iou(est.region_m, true) >= 0.85
 
 
-def test_a_small_patch_comes_out_its_size() -> None:
+@pytest.mark.parametrize(
+    ("sigma", "radius_m", "speed", "within"), [(3.0, 3.75, 0.3, 0.03), (2.5, 2.9, 0.5, 0.08)]
+)
+def test_a_small_patch_comes_out_its_size(
+    sigma: float, radius_m: float, speed: float, within: float
+) -> None:
     """Round a 3 m patch the windows near the track's ends lean (its mean line is one-sided
-    there) and saw half the slope: the estimate came out 12 % small."""
-    sigma, radius_m, speed = 3.0, 3.75, 0.3
+    there) and saw half the slope: the estimate came out 12 % small. The 3 m windows of
+    path also bend through 90 degrees there, more than the fit's square term takes up: they
+    saw 15 % less gradient (the estimate 7 % small; 18 % round a 2.5 m patch)."""
     t = np.arange(0.0, 2 * math.pi * radius_m / speed, 0.1)
     rho = radius_m + 0.1 * np.sin(2 * math.pi * t / 4.0)  # weaving 0.1 m every 4 s
     a, b = rho * np.cos(speed * t / radius_m), rho * np.sin(speed * t / radius_m)
     r = np.column_stack([t, a + 50, b + 50, gaussian(a, b, sigma, sigma)])
     est = estimate_patch(r, LEVEL, Polygon(r[:, 1:3]), AREA, completed=True)
     assert est is not None
-    assert abs(est.region_m.area / truth(sigma, sigma).area - 1.0) <= 0.08
+    assert abs(est.region_m.area / truth(sigma, sigma).area - 1.0) <= within
 
 
 def test_a_drifting_patch_is_brought_back_to_mid_loop_and_its_drift_measured() -> None:

@@ -40,8 +40,16 @@ POSITION_HALF_S = 0.5
 NOISY_FIX_HALF_S_PER_M = 3.5
 #: Half-width (m of path) of the moving mean that gives the track's mean line.
 WINDOW_M = 5.0
-#: The gradient is fitted in windows this long (m of path) each side, every FIT_EVERY_M.
+#: The gradient is fitted in windows this long (m of path) each side, every FIT_EVERY_M,
+#: shorter where the track bends by more than FIT_BEND_RAD each side (never under
+#: FIT_MIN_HALF_M, a weave's length): the fit takes the bend up only to second order, and
+#: round a 3 m patch the 3 m windows saw 15 % less gradient (the estimate 7-17 % small).
 FIT_HALF_M = 3.0
+FIT_MIN_HALF_M = 2.0
+FIT_BEND_RAD = 0.35
+#: ... and no shorter than FIT_MIN_HALF_M plus this (m) per metre of noise on the fixes
+#: (standard deviation): what is left of it across the track flattens a short fit more.
+FIT_HALF_PER_NOISE = 3.5
 FIT_EVERY_M = 1.0
 #: A window whose weave (RMS across the track's bend, m) is below this cannot tell the
 #: gradient. A tracker holding a straight level weaves by millimetres, and those windows
@@ -133,19 +141,26 @@ def level_contour(
     inward = inward_normals(centre, s, inside)
     if inward is None:
         return None
-    gradient, pooled = _cross_gradient(s, pts, r[:, 3], inward)
+    shortest = min(FIT_HALF_M, FIT_MIN_HALF_M + FIT_HALF_PER_NOISE * fix_noise_m)
+    gradient, pooled = _cross_gradient(s, pts, r[:, 3], inward, shortest)
     shift = np.clip((level_pct - r[:, 3]) / gradient, -MAX_SHIFT_M, MAX_SHIFT_M)
     level = _moving_mean(s, pts + shift[:, None] * inward, SMOOTH_M)
     return Contour(level[inner], inward[inner], r[inner, 0].copy(), pooled)
 
 
 def _cross_gradient(
-    s_m: FloatArray, pts_m: FloatArray, c_pct: FloatArray, inward: FloatArray
+    s_m: FloatArray,
+    pts_m: FloatArray,
+    c_pct: FloatArray,
+    inward: FloatArray,
+    shortest_m: float = FIT_MIN_HALF_M,
 ) -> tuple[FloatArray, float]:
     """The gradient towards the patch (percent per m) at each reading, and their median.
 
-    In windows of FIT_HALF_M of path each side, every FIT_EVERY_M, the readings are fitted
-    with ``c = c0 + g_t t + g_n n + q t^2`` in the window's along/across coordinates (t, n):
+    In windows of FIT_HALF_M of path each side (shorter on a bend, see FIT_BEND_RAD, but
+    not under ``shortest_m``),
+    every FIT_EVERY_M, the readings are fitted with ``c = c0 + g_t t + g_n n + q t^2`` in
+    the window's along/across coordinates (t, n):
     the ``t^2`` term takes up the bend of the track (along a bent level the positions
     spread across it while c does not change), so that ``g_n`` comes from the weave alone.
     A window whose weave is too small to tell (MIN_WEAVE_M), or whose slope is under
@@ -155,16 +170,21 @@ def _cross_gradient(
     if len(centres) == 0:
         centres = np.array([0.5 * (s_m[0] + s_m[-1])])
     g = np.full(len(centres), np.nan)
+    # The normals' heading along the path (rad), to see how much a window bends.
+    heading = np.unwrap(np.arctan2(inward[:, 1], inward[:, 0]))
     for w, s0 in enumerate(centres):
         k = min(int(np.searchsorted(s_m, s0)), len(s_m) - 1)
-        lo, hi = np.searchsorted(s_m, [s0 - FIT_HALF_M, s0 + FIT_HALF_M])
+        ends = np.interp([s0 - FIT_HALF_M, s0 + FIT_HALF_M], s_m, heading)
+        bend = 0.5 * abs(float(ends[1] - ends[0])) / FIT_HALF_M  # rad per m
+        half = float(np.clip(FIT_BEND_RAD / max(bend, 1e-9), shortest_m, FIT_HALF_M))
+        lo, hi = np.searchsorted(s_m, [s0 - half, s0 + half])
         d = pts_m[lo : hi + 1] - pts_m[k]
         if len(d) < 8:
             continue
         n_hat = inward[k]
         t = d @ np.array([n_hat[1], -n_hat[0]])
         n = d @ n_hat
-        if float(np.ptp(t)) < FIT_HALF_M:  # the vehicle turned on the spot: no window
+        if float(np.ptp(t)) < half:  # the vehicle turned on the spot: no window
             continue
         if float(np.std(n - np.polyval(np.polyfit(t, n, 2), t))) < MIN_WEAVE_M:
             continue
