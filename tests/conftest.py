@@ -128,7 +128,7 @@ def wait_until(predicate: Any, timeout_s: float, what: str) -> None:
         time.sleep(0.05)
 
 
-def stop(proc: subprocess.Popen[str]) -> None:
+def stop(proc: subprocess.Popen[Any]) -> None:
     """Stop a process a test started with ``start_new_session=True``, and its children
     (roscore's rosmaster and rosout): SIGINT to the group, SIGKILL after 10 s."""
     if proc.poll() is not None:

@@ -31,7 +31,8 @@ DIGEST = {
 
 def params_for(quad: tuple[tuple[float, float], ...], clearance: float = 1.0) -> Params:
     area = WorkArea.from_vertices(quad)
-    v = area.vertices_ll_deg
+    v0, v1, v2, v3 = area.vertices_ll_deg
+    v = (v0, v1, v2, v3)
     return Params(
         source="<test>",
         olocal_ned_m=(0, 0, 0),
@@ -44,7 +45,7 @@ def params_for(quad: tuple[tuple[float, float], ...], clearance: float = 1.0) ->
         soglia_avvicinamento=0.4,
         vertices_ll_deg=v,
         vertices_as_typed=v,
-        recovery_ll_deg=v[0],  # type: ignore[arg-type]
+        recovery_ll_deg=v[0],
         border_clearance_m=clearance,
     )
 

@@ -96,7 +96,7 @@ def test_no_tracker_can_send_the_vehicle_out_of_the_area() -> None:
     worst = 0.0
     for n, e in zip(result.n, result.e, strict=True):
         a, b = area.frame.ned2local(n, e)
-        d = -area.distance_to_border_m(a, b)
+        d = -area.distance_to_border_m(float(a), float(b))
         entered = entered or d <= 0
         if entered:
             worst = max(worst, d)
@@ -208,10 +208,7 @@ def test_a_u_turn_at_speed_near_the_border_is_slowed_not_moved_in(tmp_path) -> N
     area = basin.area
 
     local = [(124.01, 82.93, 1.0), (124.07, 83.92, 0.5), (125.18, 84.95, 0.5)]
-    home = tuple(
-        Waypoint(*area.to_geodetic((a, b)), speed_mps=v)  # type: ignore[misc]
-        for a, b, v in local
-    )
+    home = tuple(Waypoint(*area.to_geodetic((a, b)), speed_mps=v) for a, b, v in local)
     logs: list[str] = []
     inner = _Inner()
     state = ((122.86, 65.88), math.radians(-92.0), 1.0, (0.0, 0.0))
@@ -246,7 +243,7 @@ def test_a_vehicle_left_standing_outside_is_sent_back_in_but_a_launch_is_not() -
     near = [mid + 0.3 * inward + 0.2 * side, mid + 0.4 * inward - 0.3 * side]
     wps = tuple(Waypoint(*area.to_geodetic(p), speed_mps=0.5) for p in near)
     state: list[tuple[tuple[float, float], float, float, tuple[float, float]]] = []
-    inner, logs = _Inner(), []
+    inner, logs = _Inner(), list[str]()
     guard = Guard(inner, area, logs.append, lambda: state[-1], VehicleModel())  # type: ignore[arg-type]
 
     state.append(((float(outside[0]), float(outside[1])), 0.0, 0.0, (0.0, 0.0)))
@@ -297,7 +294,7 @@ def test_a_vehicle_standing_at_the_border_facing_out_turns_inwards_before_it_set
         [tuple(p) for p in home], tuple(here), out_yaw, area, 0.2, VehicleModel()
     )
     assert as_asked > 0.05  # even with the first leg at the guard's slowest
-    inner, logs = _Inner(), []
+    inner, logs = _Inner(), list[str]()
     state = ((float(here[0]), float(here[1])), out_yaw, 0.0, (0.0, 0.0))
     guard = Guard(inner, area, logs.append, lambda: state, VehicleModel())  # type: ignore[arg-type]
     guard.replace(wps)
@@ -332,7 +329,7 @@ def test_a_vehicle_on_the_border_is_sent_back_in_before_it_creeps_out() -> None:
     states = [mid + 5.0 * inward, mid + 0.004 * inward]
     near = [mid + 0.3 * inward + 0.2 * side, mid + 0.4 * inward - 0.3 * side]
     wps = tuple(Waypoint(*area.to_geodetic(p), speed_mps=0.5) for p in near)
-    inner, logs = _Inner(), []
+    inner, logs = _Inner(), list[str]()
     k = [0]
     guard = Guard(
         inner,  # type: ignore[arg-type]

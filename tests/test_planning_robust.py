@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 import math
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 from hypothesis import given, settings
@@ -14,6 +15,7 @@ from shapely.geometry import LineString, Point, Polygon
 from conftest import bench_summary
 from zenomission.params import Params
 from zenomission.perception.patch import PatchEstimate
+from zenomission.planning.command import Commander
 from zenomission.planning.planner import Planner
 from zenomission.planning.robust import (
     RobustTracker,
@@ -37,6 +39,12 @@ class Quiet:
     def start(self) -> None: ...
     def pause(self) -> None: ...
     def delete(self) -> None: ...
+
+
+def quiet() -> Commander:
+    """A :class:`Quiet` link where the planner wants a commander (it wraps it in its guard,
+    which calls no more than that)."""
+    return cast("Commander", Quiet())
 
 
 def turn(c: float, c_dot: float, direction: int = 1) -> float:
@@ -161,7 +169,7 @@ def test_inside_the_patch_the_tracker_heads_down_the_gradient(lake: Params) -> N
     from zenomission.planning.planner import Fly
 
     tracker = RobustTracker()
-    planner = Planner(lake, tracker, Quiet(), lambda t, s: None)
+    planner = Planner(lake, tracker, quiet(), lambda t, s: None)
     planner.nav = NavStatus(10.0, *lake.recovery_ll_deg, 0.0, 0.0, 0.5, "RUNNING", 0)
     planner.t_s = 10.0
     centre = np.array([30.0, 40.0])
@@ -188,7 +196,7 @@ def test_inside_the_patch_standing_the_tracker_heads_back_where_it_was_below_the
     from zenomission.planning.planner import Fly
 
     tracker = RobustTracker()
-    planner = Planner(lake, tracker, Quiet(), lambda t, s: None)
+    planner = Planner(lake, tracker, quiet(), lambda t, s: None)
     planner.nav = NavStatus(10.0, *lake.recovery_ll_deg, 0.0, 0.0, 0.1, "RUNNING", 0)
     planner.t_s = 10.0
     for k in range(40):
@@ -212,7 +220,7 @@ def test_standing_inside_the_patch_at_1_m_s_the_vehicle_backs_out(tmp_path: Path
 
 
 def _planner(lake: Params, pos: tuple[float, float]) -> Planner:
-    planner = Planner(lake, RobustTracker(), Quiet(), lambda t, s: None)
+    planner = Planner(lake, RobustTracker(), quiet(), lambda t, s: None)
     planner.pos_local = pos
     planner.t_s = 100.0
     return planner
@@ -363,7 +371,7 @@ def test_a_spin_off_the_level_closes_no_loop_and_is_not_counted(lake: Params) ->
     from zenomission.planning.planner import Finished
 
     events: list[str] = []
-    planner = Planner(lake, RobustTracker(), Quiet(), lambda t, s: events.append(s))
+    planner = Planner(lake, RobustTracker(), quiet(), lambda t, s: events.append(s))
     planner.pos_local, planner.t_s = (40.0, 40.0), 100.0
     tracker = planner.tracker
     assert isinstance(tracker, RobustTracker)

@@ -284,6 +284,7 @@ def test_a_fast_vehicle_comes_home_slowly_enough_to_stop_there(lake: Params) -> 
     Zeno's 0.5 m/s the list is the plain one."""
     from zenomission.estimate import vehicle_model
     from zenomission.geo import FastFrame
+    from zenomission.mission import Waypoint
     from zenomission.planning.planner import ARRIVAL_COAST_M, Planner
     from zenomission.sim.vehicle import State, Vehicle
 
@@ -300,7 +301,7 @@ def test_a_fast_vehicle_comes_home_slowly_enough_to_stop_there(lake: Params) -> 
     assert [w.speed_mps for w in home] == [1.5, 0.5]
     frame = FastFrame(lake.area.frame)
 
-    def stop_past_m(waypoints: tuple) -> float:  # type: ignore[type-arg]
+    def stop_past_m(waypoints: tuple[Waypoint, ...]) -> float:
         n0, e0 = frame.local2ned(*planner.pos_local)
         end = frame.ll2ned(*waypoints[-1].ll)
         vehicle = Vehicle(frame.ll2ned, n0, e0, model=vehicle_model(fast))

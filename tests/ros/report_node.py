@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from typing import Any
 
 from zenomission.ros.env import ensure_ros
 from zenomission.ros.messages import marta_msgs
@@ -23,7 +24,7 @@ from std_msgs.msg import Empty, String  # noqa: E402
 points = [tuple(float(x) for x in arg.split(",")) for arg in sys.argv[1:]]
 rospy.init_node("report_planner", disable_signals=True)
 status: list[str] = []
-last_nav: list[object] = []
+last_nav: list[Any] = []
 rospy.Subscriber("zeno/mm/mission_status", String, lambda m: status.append(m.data))
 rospy.Subscriber("/nav_status", mm.NavStatus, lambda m: last_nav.append(m))
 pubUploadMission = rospy.Publisher("zeno/mm/upload_mission", mm.WaypointList, queue_size=10)
