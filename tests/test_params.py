@@ -45,6 +45,7 @@ BAD_FILES = {
     "clearance_too_large.yaml": "border_clearance",
     "turn_rate_zero.yaml": "turn_rate_deg_s",
     "nav_uncertainty_negative.yaml": "nav_uncertainty_m",
+    "max_current_negative.yaml": "max_current",
     "max_mission_short.yaml": "max_mission_s",
     "accel_text.yaml": "accel_mps2",
     "tracking_faster.yaml": "tracking_speed",
@@ -170,19 +171,23 @@ def test_validate_warns_when_the_scenario_navigation_is_worse_than_the_clearance
     scen = tmp_path / "gps.yaml"
     scen.write_text(
         "seed: 1\npatches: []\nnav: {bias_m: [2.0, -1.0], noise_std_m: 0.5}\nsensor: {lag_s: 1.5}\n"
+        "current: [0.03, -0.04]\n"
     )
     proc = run_cli("validate", "templates/laghetti_campo.yaml", "--scenario", str(scen))
     assert proc.returncode == 0, proc.stderr
     assert "nav_uncertainty_m: warning: 0 m is less than the navigation error" in proc.stderr
     assert "nav_uncertainty_m: 3.3 or more" in proc.stderr  # 2.24 + 2 x 0.5
     assert "sensor_lag_s: warning: is 0 s but the sensor" in proc.stderr
+    assert "max_current: warning: 0 m/s is less than the current" in proc.stderr
+    assert "max_current: 0.05 or more" in proc.stderr
     params = tmp_path / "p.yaml"
     params.write_text(
         (ROOT / "templates/laghetti_campo.yaml").read_text()
-        + "nav_uncertainty_m: 3.5\nsensor_lag_s: 1.5\n"
+        + "nav_uncertainty_m: 3.5\nsensor_lag_s: 1.5\nmax_current: 0.05\n"
     )
     ok = run_cli("validate", str(params), "--scenario", str(scen))
     assert ok.returncode == 0 and "nav_uncertainty_m" not in ok.stderr, ok.stderr
+    assert "max_current" not in ok.stderr, ok.stderr
     broken = tmp_path / "broken.yaml"
     broken.write_text("seed: -1\npatches: []\n")
     bad = run_cli("validate", str(params), "--scenario", str(broken))

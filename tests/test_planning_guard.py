@@ -396,3 +396,48 @@ def test_a_flight_begun_within_the_margin_counts_going_further_out() -> None:
     towards = math.atan2(inward[1], inward[0])
     assert flown(straight_in, here, towards, 0.07) == 0.0
     assert flown(straight_in, mid - 2.0 * inward, towards, 0.07) == 0.0  # a launch
+
+
+def test_a_launch_set_along_the_border_outside_counts_once_past_its_first_waypoint() -> None:
+    """A vehicle launched from the shore whose water sets it outward along the border
+    never gets in: counted from its first moment inside, its whole first leg outside was
+    no excursion (the seed tracker on the bench's reach current_2: 60 s at 0.14 m out).
+    From its first waypoint on, going further out counts; in still water it does not go
+    out, and a launch straight in still counts 0."""
+    from zenomission.estimate import excursion_leg_m
+    from zenomission.sim.vehicle import VehicleModel
+
+    small = load_params(ROOT / "tests/data/small/small.yaml").params
+    assert small is not None
+    area = small.area
+    mid, side, inward = _side_frame(area)
+    shore = mid - 0.2 * inward
+    # Along the border 0.3 m inside it (a long leg, as the seed's first).
+    legs = [mid - 3.0 * side + 0.3 * inward, mid - 10.0 * side + 0.3 * inward]
+    along = math.atan2(-side[1], -side[0])
+
+    def flown(water: np.ndarray) -> float:
+        return excursion_leg_m(
+            [tuple(p) for p in legs],
+            tuple(shore),
+            along,
+            area,
+            0.5,
+            VehicleModel(),
+            current_mps=(float(water[0]), float(water[1])),
+            inset_m=0.07,
+        )[0]
+
+    assert flown(-0.08 * inward) > 0.1
+    assert flown(0.0 * inward) == 0.0
+    towards = math.atan2(inward[1], inward[0])
+    assert excursion_leg_m([tuple(mid + 5.0 * inward)], tuple(shore), towards, area, 0.5)[0] == 0.0
+
+
+def test_the_guard_allows_for_a_current_not_yet_measured(tmp_path: Path) -> None:
+    """The bench's reach current_2 (0.07 m/s across the reach), seed tracker, the planner
+    told ``max_current`` as the bench tells it: until the current is measured the guard's
+    model flies each list in it from eight directions, and the first leg along the border
+    is moved in far enough (it was 60 s at 0.14 m outside)."""
+    doc = bench_summary(tmp_path, "current", "reach", "current_2", SeedTracker())
+    assert doc["score"]["time_outside_area_s"] == 0.0, doc["score"]

@@ -83,8 +83,9 @@ def excursion_leg_m(
     ``start_speed_mps`` (m/s) to begin with, as a ``steered`` stretch or a mission (0 if it
     stays in; counted from the first moment inside: a launch on the shore is not an
     excursion; one begun within ``inset_m`` of the border counts, until then, how much
-    further out it goes), and the index of the point it was flying to when farthest out
-    (0: on the turn onto the list from where it is)."""
+    further out it goes; one launched outside, from its first waypoint on, if it is not in
+    by then), and the index of the point it was flying to when farthest out (0: on the
+    turn onto the list from where it is)."""
     if not len(points_local_m):
         return 0.0, 0
     return _excursion_m(
@@ -148,14 +149,21 @@ def _excursion_m(
     inside = shapely.contains_xy(zone, xy[:, 0], xy[:, 1])
     first_in = int(np.argmax(inside)) if inside.any() else len(inside)
     worst_m, worst_leg = 0.0, 0
-    if first_in > 0 and area.polygon.covers(shapely.Point(start_local_m)):
-        # Begun inside the area but not the zone (within inset_m of the border): until it
-        # is in the zone, what counts is going further out than it began.
-        pre = shapely.distance(zone, shapely.points(xy[:first_in, 0], xy[:first_in, 1]))
-        pre = pre - zone.distance(shapely.Point(start_local_m))
-        k = int(np.argmax(pre))
-        if pre[k] > 0:
-            worst_m, worst_leg = float(pre[k]), legs[k]
+    # Until it is in the zone, what counts is going further out than it was: at the start,
+    # for a flight begun inside the area within inset_m of the border; on the way to its
+    # second waypoint, for a launch from outside (the shore), which the water may set
+    # along the border outside without ever getting in.
+    if area.polygon.covers(shapely.Point(start_local_m)):
+        k0, ref_m = 0, float(zone.distance(shapely.Point(start_local_m)))
+    else:
+        past = np.flatnonzero(np.asarray(legs[:first_in]) >= 1)
+        k0 = int(past[0]) if len(past) else first_in
+        ref_m = float(zone.distance(shapely.Point(xy[k0]))) if k0 < first_in else 0.0
+    if k0 < first_in:
+        pre = shapely.distance(zone, shapely.points(xy[k0:first_in, 0], xy[k0:first_in, 1]))
+        k = int(np.argmax(pre - ref_m))
+        if pre[k] - ref_m > 0:
+            worst_m, worst_leg = float(pre[k] - ref_m), legs[k0 + k]
     out = np.flatnonzero(~inside[first_in:]) + first_in
     if len(out):
         d = shapely.distance(zone, shapely.points(xy[out, 0], xy[out, 1]))

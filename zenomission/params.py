@@ -58,6 +58,7 @@ OPTIONAL_DEFAULTS: dict[str, Any] = {
     "recovery": None,  # default: WP0 (canonical)
     "border_clearance": 1.0,
     "nav_uncertainty_m": 0.0,
+    "max_current": 0.0,
     "turn_rate_deg_s": 20.0,
     "accel_mps2": 0.25,
     "max_mission_s": None,  # default: no budget but the run's --max-time
@@ -99,6 +100,8 @@ class Params:
     border_clearance_m: float = 1.0
     #: How wrong (m) the vehicle's position may be: kept from the border on top of the clearance.
     nav_uncertainty_m: float = 0.0
+    #: The strongest water current expected (m/s): allowed for until it is measured.
+    max_current_mps: float = 0.0
     #: The vehicle's envelope: its turn rate (deg/s) and acceleration (m/s^2).
     turn_rate_deg_s: float = 20.0
     accel_mps2: float = 0.25
@@ -325,6 +328,9 @@ def _validate(
     nav_unc = _optional(
         rd, "nav_uncertainty_m", "metres the position may be wrong, >= 0", lo=0.0, hi=50.0
     )
+    current = _optional(
+        rd, "max_current", "the strongest water current expected in m/s, >= 0", lo=0.0, hi=5.0
+    )
     turn_rate = _optional(
         rd,
         "turn_rate_deg_s",
@@ -407,6 +413,7 @@ def _validate(
         clearance,
         recovery,
         nav_unc,
+        current,
         turn_rate,
         accel,
         lag,
@@ -444,6 +451,7 @@ def _validate(
         recovery_ll_deg=recovery,
         border_clearance_m=clearance,
         nav_uncertainty_m=float(nav_unc),  # type: ignore[arg-type]
+        max_current_mps=float(current),  # type: ignore[arg-type]
         turn_rate_deg_s=float(turn_rate),  # type: ignore[arg-type]
         accel_mps2=float(accel),  # type: ignore[arg-type]
         max_mission_s=budget,

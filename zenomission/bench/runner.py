@@ -26,10 +26,14 @@ def family_of(scenario_path: Path) -> str:
 
 def told(params: Params, scen: Scenario, max_time_s: float) -> Params:
     """The parameters of an operator who heeds ``validate --scenario``: the planner is told
-    the sensor's lag and how wrong the navigation may be over ``max_time_s`` (s)."""
+    the sensor's lag, how wrong the navigation may be over ``max_time_s`` (s), and the
+    strongest current."""
     return dataclasses.replace(
         params,
         sensor_lag_s=scen.lag_s,
+        max_current_mps=max(
+            params.max_current_mps, math.ceil(100 * math.hypot(*scen.current_ne_mps)) / 100
+        ),
         nav_uncertainty_m=max(
             params.nav_uncertainty_m, math.ceil(10 * nav_error_claim_m(scen, max_time_s)) / 10
         ),

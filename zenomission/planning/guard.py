@@ -29,6 +29,7 @@ tracker, so that no tracker can bypass it.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any
@@ -58,6 +59,14 @@ MIN_TURN_SPEED_MPS = 0.2
 #: A vehicle standing outside the area is sent this far (m) beyond its acceptance radius
 #: back inside (see Guard._back_in_first).
 BACK_IN_M = 0.5
+#: While the water's velocity is not yet measured, the model also flies the first
+#: UNKNOWN_CURRENT_HORIZON_S (s) of a list in a current of the strongest magnitude expected
+#: from each of UNKNOWN_CURRENT_DIRECTIONS directions, and the worst counts: a vehicle
+#: heading for each waypoint is set sideways off a leg along the border before the planner
+#: knows to allow for it (the seed tracker on the bench's reach current_2: 60 s at 0.14 m
+#: outside on its first leg).
+UNKNOWN_CURRENT_HORIZON_S = 120.0
+UNKNOWN_CURRENT_DIRECTIONS = 8
 
 #: The vehicle's state for the model: (position Local m, heading rad from the a axis
 #: towards b, speed m/s, the water's velocity Local m/s).
@@ -105,6 +114,7 @@ class Guard:
         model: VehicleModel | None = None,
         inset_m: float = 0.0,
         nav_m: float = 0.0,
+        unknown_current_mps: Callable[[], float] | None = None,
     ) -> None:
         self.inner = inner
         self.area = area
@@ -117,6 +127,8 @@ class Guard:
         #: The model flies a list where the vehicle believes it is: it must stay this far
         #: (m, the vehicle's own navigation error) inside the area.
         self.nav_m = nav_m
+        #: The strongest current (m/s) to allow for while it is not measured (0 once it is).
+        self.unknown_current_mps = unknown_current_mps
         #: Waypoints clamped so far.
         self.clamped = 0
         #: Whether the vehicle has been inside the area at a replacement (a launch from
@@ -185,25 +197,40 @@ class Guard:
         self, waypoints: Sequence[Waypoint], state: VehicleState, steer: bool
     ) -> tuple[float, int]:
         """:meth:`_excursion_m` (m) and the index of the waypoint the model was flying to
-        when farthest out."""
+        when farthest out; the worst of the currents not yet measured too (see
+        UNKNOWN_CURRENT_HORIZON_S)."""
         pos, yaw, speed, current = state
         pts = [tuple(float(x) for x in self.area.to_local(w.ll)) for w in waypoints]
-        return excursion_leg_m(
-            pts,  # type: ignore[arg-type]
-            pos,
-            yaw,
-            self.area,
-            [w.speed_mps for w in waypoints],
-            self.model,
-            current_mps=current,
-            start_speed_mps=speed,
-            steered=steer,
-            # Within MODEL_TOLERANCE_M of the area shrunk by MODEL_MARGIN_M: inside the area
-            # by a centimetre, for what the model does not know (the current as estimated).
-            # A waypoint is reached at the first step within its radius: where the turn for
-            # the next one starts is known to a step's travel, and so is that leg's line.
-            inset_m=self.nav_m + MODEL_MARGIN_M + STEP_S * max(w.speed_mps for w in waypoints),
-        )
+        speeds = [w.speed_mps for w in waypoints]
+        # Within MODEL_TOLERANCE_M of the area shrunk by MODEL_MARGIN_M: inside the area by
+        # a centimetre, for what the model does not know (the current as estimated). A
+        # waypoint is reached at the first step within its radius: where the turn for the
+        # next one starts is known to a step's travel, and so is that leg's line.
+        inset = self.nav_m + MODEL_MARGIN_M + STEP_S * max(speeds)
+
+        def flown(water_mps: tuple[float, float], max_s: float) -> tuple[float, int]:
+            return excursion_leg_m(
+                pts,  # type: ignore[arg-type]
+                pos,
+                yaw,
+                self.area,
+                speeds,
+                self.model,
+                max_s=max_s,
+                current_mps=water_mps,
+                start_speed_mps=speed,
+                steered=steer,
+                inset_m=inset,
+            )
+
+        worst = flown(current, 4 * 3600.0)
+        unknown = self.unknown_current_mps() if self.unknown_current_mps is not None else 0.0
+        if unknown > 0.0 and current == (0.0, 0.0):
+            for k in range(UNKNOWN_CURRENT_DIRECTIONS):
+                ang = 2.0 * math.pi * k / UNKNOWN_CURRENT_DIRECTIONS
+                water = (unknown * math.cos(ang), unknown * math.sin(ang))
+                worst = max(worst, flown(water, UNKNOWN_CURRENT_HORIZON_S))
+        return worst
 
     def _kept_in(self, waypoints: tuple[Waypoint, ...], steer: bool) -> tuple[Waypoint, ...]:
         """``waypoints`` with those near the border moved in until the vehicle model flying

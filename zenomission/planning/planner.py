@@ -249,6 +249,7 @@ class Planner:
             state=self._vehicle_state,
             model=vehicle_model(params),
             nav_m=HOLD_INSIDE_NAV_FRACTION * params.nav_uncertainty_m,
+            unknown_current_mps=self._unknown_current_mps,
         )
         self._log = log
         self.silence_s = silence_s
@@ -371,6 +372,19 @@ class Planner:
             return None
         current = self.current_local_mps() if self.leg_step_m() else (0.0, 0.0)
         return self.pos_local, self.yaw_local_rad, max(0.0, self.nav.speed_mps), current
+
+    def _unknown_current_mps(self) -> float:
+        """The strongest current (m/s, ``max_current``) for the guard to allow for while the
+        current is not measured: 0 once it is, or for a vehicle whose autopilot holds its
+        line against it (see :attr:`current`)."""
+        if (
+            self.params.waypoint_stop
+            or self.nav is None
+            or self.nav.state not in ZENO_STATES
+            or self.current.trust_s >= CURRENT_TRUST_S
+        ):
+            return 0.0
+        return self.params.max_current_mps
 
     def current_local_mps(self) -> tuple[float, float]:
         """The estimated current in Local axes (m/s)."""

@@ -523,7 +523,8 @@ def world_warnings(scenario: Scenario, params: Any, horizon_s: float) -> list[Pr
     """Warnings on the parameter file (a :class:`~zenomission.params.Params`) where the
     scenario's world is worse than the planner is told: a navigation error (over
     ``horizon_s`` s) larger than ``nav_uncertainty_m`` (the vehicle may leave the area), a
-    sensor lag other than ``sensor_lag_s`` (readings placed where the vehicle was not)."""
+    current stronger than ``max_current``, a sensor lag other than ``sensor_lag_s``
+    (readings placed where the vehicle was not)."""
     out: list[Problem] = []
     claim = nav_error_claim_m(scenario, horizon_s)
     if claim > params.nav_uncertainty_m + 1e-9:
@@ -536,6 +537,20 @@ def world_warnings(scenario: Scenario, params: Any, horizon_s: float) -> list[Pr
                 f"{scenario.source} (about {claim:.1f} m over {horizon_s / 60:.0f} min): the "
                 "vehicle may be that far outside the border clearance",
                 f"nav_uncertainty_m: {math.ceil(claim * 10) / 10:g} or more",
+                severity="warning",
+            )
+        )
+    water = math.hypot(*scenario.current_ne_mps)
+    if water > params.max_current_mps + 1e-9:
+        out.append(
+            Problem(
+                params.source,
+                0,
+                "max_current",
+                f"{params.max_current_mps:g} m/s is less than the current of {scenario.source} "
+                f"({water:.2f} m/s): until it is measured, the vehicle may be set out of the "
+                "area on a leg along the border",
+                f"max_current: {math.ceil(water * 100) / 100:g} or more",
                 severity="warning",
             )
         )
