@@ -363,6 +363,16 @@ def test_where_a_filament_joins_the_body_the_vehicle_turns_away_in_time(tmp_path
     assert doc["score"]["max_intrusion_m"] <= 1.0
 
 
+def test_going_deeper_past_halfway_to_soglia_the_law_turns_away(tmp_path: Path) -> None:
+    """The bench's lake polygon_1: along a polygon's straight edge the field model's level
+    (a quadratic in log c) curved in; re-planned halfway from the level to soglia, the
+    tracker sent the model's stretch again and followed it 2.06 m deep. Going deeper past
+    halfway, the law's turn away is sent instead."""
+    doc = bench_summary(tmp_path, "polygon", "lake", "polygon_1", RobustTracker())
+    assert doc["circumnavigation"]["completed"] and doc["finished"]
+    assert doc["score"]["max_intrusion_m"] <= 1.0, doc["score"]
+
+
 def test_a_spin_off_the_level_closes_no_loop_and_is_not_counted(lake: Params) -> None:
     # Past a filament's tip the vehicle loses the level and circles back: a full turn
     # with readings far below the level. It goes round nothing: no loop is closed, and

@@ -358,7 +358,7 @@ class RobustTracker:
         self, planner: Planner, phase: str, law: tuple[float, float, float] | None = None
     ) -> Fly | Step:
         law = law if law is not None else self._law(planner)
-        c, _, omega = law
+        c, c_dot, omega = law
         speed = planner.params.contour_speed_mps
         a, b = planner.pos_local
         if (
@@ -391,7 +391,12 @@ class RobustTracker:
         escape = omega * self.direction <= -self.omega_max_rps * 0.999
         heading = planner.yaw_local_rad
         law_next, self.law_next = self.law_next, False
-        if self.start is not None and self.squeezing_at is None and not law_next:
+        # Past the level, halfway to soglia or more, and going deeper: the field model's
+        # level leads in, its quadratic does not hold here (a polygon's straight edge, a
+        # filament). The law turns away.
+        level = self._level(planner)
+        deeper = c >= 0.5 * (level + 100.0 * planner.params.soglia) and c_dot > 0.0
+        if self.start is not None and self.squeezing_at is None and not law_next and not deeper:
             # Going round: the predicted contour, a stretch long enough for the link.
             escape = False
             distances = self._stretch_m(planner)
