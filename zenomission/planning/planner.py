@@ -505,8 +505,8 @@ class Planner:
         return max(0.0, v0 * v0 - v1 * v1) / (2.0 * self.params.accel_mps2)
 
     def _rising_from_background(self) -> bool:
-        """Whether the last WARY_FIT_S of readings stand above those before them (the
-        readings kept, up to 8 s) by WARY_RISE_SIGMAS standard errors and
+        """Whether the last WARY_FIT_S of readings stand above those before them (of the
+        last 80 kept: 8 s at 10 Hz) by WARY_RISE_SIGMAS standard errors and
         WARY_RISE_MIN_PCT, for a vehicle that brakes over more than WARY_RISE_BRAKING_M;
         the spread is the earlier readings' own (clipped at 0 %, they are not Gaussian)."""
         if self._braking_m() <= WARY_RISE_BRAKING_M:
