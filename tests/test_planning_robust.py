@@ -257,6 +257,11 @@ def test_a_patch_has_moved_when_readings_rise_away_from_it(lake: Params) -> None
     planner.pos_local = (40.0, 40.0)
     planner.revisits = 3
     assert not planner.known_patch_moved()
+    # Gone round as often as it may be, the patch is still gone round again rather than
+    # crossed: readings at soglia itself mean the vehicle is in it.
+    planner.recent.clear()
+    planner.recent.extend((99.1 + 0.1 * k, 61.0, 40.0, 40.0) for k in range(10))
+    assert planner.known_patch_moved()
     planner.revisits = 0
     planner.recent.clear()
     for k in range(10):
@@ -532,3 +537,13 @@ def test_a_fast_boat_goes_round_a_border_patch_as_near_the_border_as_zeno(
     assert doc["circumnavigation"]["completed"], doc["circumnavigation"]
     assert abs(sc["patches"][0]["area_error"]) <= 0.15, sc["patches"]
     assert sc["final_distance_to_recovery_m"] <= 2.0 and sc["max_outside_m"] == 0.0, sc
+
+
+def test_a_drifting_patch_gone_round_three_times_is_not_crossed(tmp_path: Path) -> None:
+    """The bench's lake drift_4: a patch drifting at 0.012 m/s, gone round four times by
+    1660 s. It then drifted across an exploration line that kept clear of where it had
+    been, and with no revisit left the vehicle flew straight through it (4.7 m deep,
+    readings up to 89 %). Readings at soglia send it round again whatever the count."""
+    doc = bench_summary(tmp_path, "drift", "lake", "drift_4", RobustTracker())
+    assert doc["score"]["max_intrusion_m"] < 1.5
+    assert doc["score"]["contour_coverage"] >= 0.95 and doc["finished"]

@@ -68,7 +68,8 @@ MOVED_DISTANCE_M = 2.0
 #: An exploration leg that crosses a patch gone round is flown up to this far (m) outside
 #: the margin routes keep from it, then round it.
 HUG_OFFSET_M = 0.5
-#: A moved patch is gone round again at most this many times.
+#: A moved patch is gone round again at most this many times at MOVED_FRACTION x soglia
+#: (after that, only where the readings reach soglia: never across it).
 MAX_REVISITS = 3
 #: A vehicle within the border clearance first goes this far (m) inside it.
 BACK_INSIDE_M = 1.5
@@ -1285,11 +1286,16 @@ class Planner:
     def known_patch_moved(self) -> bool:
         """True if the last second's readings reach MOVED_FRACTION x soglia although the vehicle
         is MOVED_DISTANCE_M outside every patch gone round: a patch has drifted (or was
-        underestimated), and may be gone round again (at most MAX_REVISITS times)."""
-        if self.revisits >= MAX_REVISITS or self.patches.is_empty:
+        underestimated), and may be gone round again: MAX_REVISITS times, and after that only
+        once the readings reach soglia itself (the vehicle is in the patch: going on along
+        the exploration would take it across)."""
+        if self.patches.is_empty:
             return False
         recent = [r[1] for r in self.recent if r[0] >= self.t_s - 1.0]
-        if not recent or sum(recent) / len(recent) < 100.0 * self.params.soglia * MOVED_FRACTION:
+        mean = sum(recent) / len(recent) if recent else 0.0
+        if mean < 100.0 * self.params.soglia * MOVED_FRACTION:
+            return False
+        if self.revisits >= MAX_REVISITS and mean < 100.0 * self.params.soglia:
             return False
         return Point(self.pos_local).distance(self.patches) >= MOVED_DISTANCE_M
 
