@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from pathlib import Path
@@ -547,3 +548,37 @@ def test_a_drifting_patch_gone_round_three_times_is_not_crossed(tmp_path: Path) 
     doc = bench_summary(tmp_path, "drift", "lake", "drift_4", RobustTracker())
     assert doc["score"]["max_intrusion_m"] < 1.5
     assert doc["score"]["contour_coverage"] >= 0.95 and doc["finished"]
+
+
+def test_the_way_home_goes_round_a_drifting_patch_where_it_has_drifted(lake: Params) -> None:
+    """A patch gone round 1000 s ago drifting at 0.01 m/s has moved 10 m: the way home
+    keeps clear of where it is now, not of where the estimate left it."""
+    rec = np.asarray(lake.area.to_local(lake.recovery_ll_deg))
+    centre = np.asarray(lake.area.polygon.centroid.coords[0])
+    start = rec + 0.8 * (centre - rec)
+    # Gone round at 30 % of the way home, drifting 10 m towards the middle of it by now.
+    was = rec + 0.55 * (start - rec)
+    unit = (start - rec) / np.hypot(*(start - rec))
+    side = np.array([-unit[1], unit[0]])
+    est = PatchEstimate(
+        Point(*(was + 10.0 * side)).buffer(4.0),
+        0.0,
+        100.0,
+        True,
+        80.0,
+        (float(-side[0] * 0.01), float(-side[1] * 0.01)),
+        8.0,
+    )
+    planner = _planner(lake, (float(start[0]), float(start[1])))
+    planner.t_s = 1100.0
+    planner.patch_estimates.append(est)
+    planner.patches = est.region_m
+    now = planner.drifted_patches()
+    assert now.centroid.distance(Point(*was)) < 0.1  # moved 10 m, onto the straight way
+    ahead = planner.drifted_patches(100.0)
+    assert ahead.area > now.area  # and the ground it drifts over meanwhile
+    path = LineString([planner.pos_local, *planner.safe_return()])
+    assert path.distance(now) >= 2.0
+    # Without a drift the estimate stays where it was gone round.
+    planner.patch_estimates[0] = dataclasses.replace(est, drift_local_mps=None)
+    assert planner.drifted_patches().is_empty

@@ -25,6 +25,7 @@ from typing import Protocol
 
 import numpy as np
 import shapely
+import shapely.affinity
 from shapely.geometry import LineString, MultiPoint, Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import unary_union
@@ -1276,6 +1277,27 @@ class Planner:
             return new.completed
         return new.region_m.area >= 0.5 * old.region_m.area
 
+    def drifted_patches(self, ahead_s: float = 0.0) -> BaseGeometry:
+        """Where the patches estimated as drifting have drifted since they were gone round
+        (Local m, clipped to the area): each estimate moved on by its drift (Local m/s) to
+        now and to ``ahead_s`` (s) from now, and the ground between. The map and the
+        estimates say where a patch was; a way home planned round those alone crossed a
+        patch that had drifted 14 m since (the bench's held-out basin drift_8, 4.3 m deep)."""
+        moved = []
+        for est in self.patch_estimates:
+            if est.drift_local_mps is None or est.region_m.is_empty:
+                continue
+            va, vb = est.drift_local_mps
+            now_s = max(0.0, self.t_s - est.t_end_s)
+            spots = [
+                shapely.affinity.translate(est.region_m, va * dt, vb * dt)
+                for dt in (now_s, now_s + max(0.0, ahead_s))
+            ]
+            moved.append(unary_union(spots).convex_hull)
+        if not moved:
+            return Polygon()
+        return unary_union(moved).intersection(self.area.polygon)
+
     def in_known_patch(self) -> bool:
         """True if the vehicle is within a patch already gone round (grown by a margin)."""
         # A point intersects a region exactly when the region covers it.
@@ -1354,7 +1376,10 @@ class Planner:
         """Shortest path to the recovery point that keeps RETURN_MARGIN_M from every cell the
         map holds at or above soglia, inside the area shrunk by border_clearance."""
         rec = self.area.to_local(self.params.recovery_ll_deg)
-        obstacle = unary_union([self.patches, self.patch_region()])
+        on_the_way_s = RETURN_DETOUR * math.dist(self.pos_local, rec) / self.params.speed_mps
+        obstacle = unary_union(
+            [self.patches, self.patch_region(), self.drifted_patches(on_the_way_s)]
+        )
         path = None
         # Tighter and tighter: the full margin inside the clearance first; a vehicle in a
         # pocket between a patch and the border may need to hug both to get out.
