@@ -4,14 +4,18 @@ comes within r of >= 95 % of the area; clessidra-rombo stays available."""
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from conftest import bench_summary
 from zenomission.bench.families import write_suite
 from zenomission.estimate import estimate_duration_s, vehicle_model
-from zenomission.params import load_params
+from zenomission.mission import Waypoint
+from zenomission.params import Params, load_params
 from zenomission.patterns.transects import transects
 from zenomission.planning.robust import RobustTracker
 from zenomission.sim.run import simulate
@@ -66,3 +70,53 @@ def test_slowing_down_on_the_way_round_a_patch_keeps_the_route_round_it(tmp_path
     the patch (1.45 m in). Re-sent from the leg the vehicle is on, it keeps out."""
     doc = bench_summary(tmp_path, "round", "reach", "round_4", RobustTracker(), speed_mps=1.5)
     assert doc["score"]["max_intrusion_m"] <= 1.0, doc["score"]
+
+
+def test_an_exploration_list_ends_slowly_enough_to_turn_at_its_end(lake: Params) -> None:
+    """At 1.5 m/s the last stretch of every exploration list is flown at the speed that
+    stops within ARRIVAL_COAST_M (a braking waypoint added where it starts, once: a list
+    re-sent is not cut again); at Zeno's 0.5 m/s the list is sent as it is."""
+    from zenomission.planning.planner import ARRIVAL_COAST_M, Planner
+
+    sent: list[tuple[Waypoint, ...]] = []
+
+    class Recorder:
+        busy = False
+
+        def replace(self, waypoints: tuple[Waypoint, ...], steer: bool = False) -> None:
+            sent.append(tuple(waypoints))
+
+    fast = dataclasses.replace(lake, speed_mps=1.5)
+    planner = Planner(fast, RobustTracker(), Recorder(), lambda t, s: None)  # type: ignore[arg-type]
+    v = lake.area.vertices_local_m
+    centre = v.mean(axis=0)
+    planner.pos_local = (float(centre[0]), float(centre[1]))
+    line = [tuple(centre + f * (v[1] - centre)) for f in (0.2, 0.5, 0.8)]
+    planner._send_exploration(planner.waypoints(line))
+    slow = math.sqrt(2.0 * fast.accel_mps2 * ARRIVAL_COAST_M)
+    first = sent[-1]
+    assert [w.speed_mps for w in first] == [1.5, 1.5, 1.5, pytest.approx(slow)]
+    # The braking waypoint: (1.5^2 - slow^2) / (2 accel) + the 1 m acceptance radius short.
+    brake_m = (1.5**2 - slow**2) / (2.0 * fast.accel_mps2) + 1.0
+    ends = [np.asarray(lake.area.to_local(w.ll)) for w in first[-2:]]
+    assert np.hypot(*(ends[1] - ends[0])) == pytest.approx(brake_m, abs=1e-6)
+    # Re-sent as it is (a new speed, the same waypoints): no second braking waypoint.
+    planner._send_exploration(tuple(dataclasses.replace(w, speed_mps=1.5) for w in first))
+    assert [w.ll for w in sent[-1]] == [w.ll for w in first]
+    assert [w.speed_mps for w in sent[-1]] == [w.speed_mps for w in first]
+    zeno = Planner(lake, RobustTracker(), Recorder(), lambda t, s: None)  # type: ignore[arg-type]
+    zeno.pos_local = planner.pos_local
+    zeno._send_exploration(zeno.waypoints(line))
+    assert sent[-1] == zeno.waypoints(line)
+
+
+def test_a_fast_boat_turns_home_from_the_last_line_without_leaving_the_area(
+    tmp_path: Path,
+) -> None:
+    """The bench's basin noise5_5 at 1.5 m/s: the exploration's last line ended 3.6 m from
+    the border with the boat heading out at 1.5 m/s (a 4.3 m turning radius at 20 deg/s),
+    and the way home from there went 0.98 m out on the turn. Its end flown slowly, the
+    turn is tight enough."""
+    doc = bench_summary(tmp_path, "noise5", "basin", "noise5_5", RobustTracker(), speed_mps=1.5)
+    assert doc["score"]["max_outside_m"] == 0.0, doc["score"]
+    assert doc["score"]["final_distance_to_recovery_m"] < 3.0

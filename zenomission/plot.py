@@ -110,7 +110,11 @@ def run_png(result: RunResult, dpi: int = 110) -> bytes:
         pad=18,
     )
     ax.grid(alpha=0.3)
-    ax.legend(loc="upper left", fontsize=9, framealpha=0.9)
+    # Below the axes: inside them the legend hid whatever lay in that corner (a patch
+    # at a vertex, the launch).
+    ax.legend(
+        loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=4, fontsize=9, frameon=False
+    )
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
     return buf.getvalue()

@@ -98,8 +98,11 @@ RETURN_RESERVE_S = 30.0
 #: outside the area beyond this (m) insets them that much more, at most this many times.
 KEEP_INSIDE_TOLERANCE_M = 0.2
 KEEP_INSIDE_TRIES = 4
-#: The way home ends slowly enough for the vehicle to coast this far (m) at most past it.
+#: The way home, and each exploration list, ends slowly enough for the vehicle to coast
+#: this far (m) at most past it (or to turn tightly onto what follows);
 ARRIVAL_COAST_M = 0.5
+#: ... from a waypoint added where braking starts, unless one is already this near (m).
+BRAKE_POINT_NEAR_M = 0.5
 #: The mission manager's states (Zeno): the current is estimated only on them.
 ZENO_STATES = ("IDLE", "READY", "RUNNING", "PAUSED", "COMPLETED")
 #: A vehicle that heads for a waypoint while the water sets it sideways at k x its speed
@@ -553,7 +556,12 @@ class Planner:
         self._respeed()
 
     def _send_exploration(self, waypoints: tuple[Waypoint, ...]) -> None:
-        """Upload an exploration list (and remember it, see :meth:`_respeed`)."""
+        """Upload an exploration list (and remember it, see :meth:`_respeed`), its end flown
+        slowly: the vehicle turns there onto whatever comes next (the way home, the sweep of
+        what is not yet covered), a turn no corner margin was planned for. At 1.5 m/s the
+        way home from the last line's end, 3.6 m from the border, took the bench's basin
+        noise5_5 0.98 m out on the turn."""
+        waypoints = self.ending_slowly(waypoints)
         self._sent, self._sent_from = waypoints, self.pos_local
         self.commander.replace(waypoints)
 
@@ -1331,34 +1339,47 @@ class Planner:
 
     def arriving(self, points_local_m: Sequence[tuple[float, float]]) -> tuple[Waypoint, ...]:
         """Waypoints home (Local points, m, the last the recovery point) whose last stretch is
-        flown slowly enough to stop within ARRIVAL_COAST_M (m) past the last waypoint: the
-        mission manager ends the list there, and the vehicle coasts to a stop (speed^2 / 2
-        accel_mps2: 4.5 m from 1.5 m/s at 0.25 m/s2). The stretch starts where braking from
-        the cruise speed must (plus the waypoint's acceptance radius); at Zeno's 0.5 m/s
-        nothing changes."""
+        flown slowly enough to stop within ARRIVAL_COAST_M (m) past the last waypoint (see
+        :meth:`ending_slowly`)."""
+        return self.ending_slowly(self.waypoints([(float(a), float(b)) for a, b in points_local_m]))
+
+    def ending_slowly(self, waypoints: tuple[Waypoint, ...]) -> tuple[Waypoint, ...]:
+        """``waypoints`` with the last stretch flown slowly enough to stop within
+        ARRIVAL_COAST_M (m) past the last one: the mission manager ends the list there, and
+        the vehicle coasts to a stop (speed^2 / 2 accel_mps2: 4.5 m from 1.5 m/s at
+        0.25 m/s2), or turns onto whatever is sent next. The stretch starts where braking
+        from the list's speed must (plus the waypoint's acceptance radius), a waypoint
+        added there unless one is within BRAKE_POINT_NEAR_M (a list re-sent is not cut
+        again); at Zeno's 0.5 m/s nothing changes."""
         p = self.params
         slow = math.sqrt(2.0 * p.accel_mps2 * ARRIVAL_COAST_M)
-        pts = [(float(a), float(b)) for a, b in points_local_m]
-        if slow >= p.speed_mps or not pts:
-            return self.waypoints(pts)
-        brake_m = (p.speed_mps**2 - slow**2) / (2.0 * p.accel_mps2)
+        if not waypoints or max(w.speed_mps for w in waypoints) <= slow:
+            return waypoints
+        fast = max(w.speed_mps for w in waypoints)
+        brake_m = (fast**2 - slow**2) / (2.0 * p.accel_mps2)
         brake_m += vehicle_model(p).accept_radius_m
-        path = [self.pos_local, *pts]
+        path: list[tuple[float, float]] = [self.pos_local]
+        path += [(float(q[0]), float(q[1])) for q in (self.area.to_local(w.ll) for w in waypoints)]
+        out = list(waypoints)
         # Back from the end along the path to where braking starts: a waypoint there.
         left = brake_m
         k = len(path) - 1
         while k > 0 and math.dist(path[k - 1], path[k]) < left:
             left -= math.dist(path[k - 1], path[k])
             k -= 1
-        if k > 0:
+        if k > 0 and left <= BRAKE_POINT_NEAR_M:
+            k += 1  # a waypoint where braking starts already (a list re-sent): from there
+        elif k > 0 and math.dist(path[k - 1], path[k]) - left > BRAKE_POINT_NEAR_M:
             (a0, b0), (a1, b1) = path[k - 1], path[k]
             u = 1.0 - left / math.dist(path[k - 1], path[k])
-            path.insert(k, (a0 + u * (a1 - a0), b0 + u * (b1 - b0)))
+            lat, lon = self.area.to_geodetic((a0 + u * (a1 - a0), b0 + u * (b1 - b0)))
+            brake = dataclasses.replace(out[k - 1], lat_deg=float(lat), lon_deg=float(lon))
+            out.insert(k - 1, brake)
             k += 1
-        # Waypoints path[1:]; those from index k on are flown (towards) at the slow speed.
-        out = self.waypoints(path[1:])
+        # Waypoints out[i] = path[i + 1]; those from path index k on are flown (towards) slowly.
         return tuple(
-            dataclasses.replace(w, speed_mps=slow) if i + 1 >= k else w for i, w in enumerate(out)
+            dataclasses.replace(w, speed_mps=min(w.speed_mps, slow)) if i + 1 >= k else w
+            for i, w in enumerate(out)
         )
 
     def perimeter_return(self) -> list[tuple[float, float]]:
