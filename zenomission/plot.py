@@ -50,7 +50,6 @@ def run_png(result: RunResult, dpi: int = 110) -> bytes:
     mesh = ax.pcolormesh(
         ee, nn, virtual, cmap="YlOrBr", vmin=0, vmax=100, shading="flat", alpha=0.85
     )
-    fig.colorbar(mesh, ax=ax, shrink=0.7, label="virtual map (percent)")
     poly = area_polygon_en(result)
     x, y = poly.exterior.xy
     ax.plot(x, y, color="black", lw=2, label="work area")
@@ -101,6 +100,12 @@ def run_png(result: RunResult, dpi: int = 110) -> bytes:
         ax.plot(*path[0], "o", color="black", ms=9, label="launch")
         ax.plot(*path[-1], "s", color="black", ms=9, label="end")
     ax.set_aspect("equal")
+    # Room for the vertex labels inside the axes, and a colour bar as tall as the area.
+    mesh.sticky_edges.x.clear()  # a mesh's edges would hold the margins back
+    mesh.sticky_edges.y.clear()
+    ax.margins(0.07)
+    cax = ax.inset_axes((1.03, 0.0, 0.03, 1.0))
+    fig.colorbar(mesh, cax=cax, label="virtual map (percent)")
     ax.set_xlabel("east of WP0 (m)")
     ax.set_ylabel("north of WP0 (m)")
     s = result.scenario.name
@@ -110,10 +115,24 @@ def run_png(result: RunResult, dpi: int = 110) -> bytes:
         pad=18,
     )
     ax.grid(alpha=0.3)
-    # Below the axes: inside them the legend hid whatever lay in that corner (a patch
-    # at a vertex, the launch).
-    ax.legend(
-        loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=4, fontsize=9, frameon=False
+    # Below the axes and their labels (inside them the legend hid whatever lay in that
+    # corner: a patch at a vertex, the launch). Where that is is known once drawn: an
+    # equal-aspect axes of a long thin area is a strip.
+    renderer = fig.canvas.get_renderer()  # type: ignore[attr-defined]
+    fig.canvas.draw()
+    tight = ax.get_tightbbox(renderer)
+    assert tight is not None  # the axes hold the area at least
+    below = tight.transformed(fig.transFigure.inverted())
+    handles, labels = ax.get_legend_handles_labels()
+    box = ax.get_position()
+    fig.legend(
+        handles,
+        labels,
+        loc="upper center",
+        bbox_to_anchor=(0.5 * (box.x0 + box.x1), below.y0 - 0.01),
+        ncol=4,
+        fontsize=9,
+        frameon=False,
     )
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
