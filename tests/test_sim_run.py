@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 import pytest
@@ -31,6 +32,27 @@ def test_a_time_budget_brings_the_vehicle_home_before_it_runs_out(lake: Params) 
     assert doc["cut_short"].startswith("time budget (max_mission_s 900 s): headed home at")
     assert result.stopped is not None and result.stopped.startswith("cut short")
     assert 0.05 < doc["unexplored_fraction"] < 0.95
+
+
+def test_the_time_budget_reckons_the_way_home_against_the_current(
+    lake: Params, tmp_path: Path
+) -> None:
+    """The bench's reach current_3 at 0.3 m/s: a 0.11 m/s current, and the way home was
+    reckoned at the cruise speed. Headed home 561 s before --max-time, 114 m from the
+    recovery point, it was still 9 m from it when the time ran out. Reckoned at the
+    cruise speed less the current, it is home in time."""
+    from zenomission.planning.planner import Planner
+
+    def homeward_mps(max_current_mps: float) -> float:
+        slow = dataclasses.replace(lake, speed_mps=0.3, max_current_mps=max_current_mps)
+        quiet = cast(Any, None)  # no command is sent
+        return Planner(slow, RobustTracker(), quiet, lambda t, s: None)._homeward_mps()
+
+    assert homeward_mps(0.11) == pytest.approx(0.19)
+    assert homeward_mps(0.5) == pytest.approx(0.075)  # never under a quarter of the speed
+    doc = bench_summary(tmp_path, "current", "reach", "current_3", RobustTracker(), speed_mps=0.3)
+    assert doc["finished"] and doc["cut_short"].startswith("time budget")
+    assert doc["score"]["final_distance_to_recovery_m"] < 3.0, doc["score"]
 
 
 def test_every_bundled_scenario_loads() -> None:

@@ -94,6 +94,8 @@ HOLD_INSIDE_NAV_FRACTION = 0.5
 #: distance (routes round patches and along the clearance), plus RETURN_RESERVE_S (s).
 RETURN_DETOUR = 1.4
 RETURN_RESERVE_S = 30.0
+#: ... at the cruise speed less the current, and never less than this fraction of it.
+RETURN_SLOWEST_FRACTION = 0.25
 #: Exploration patterns are flown by the stub's model before they are sent: an excursion
 #: outside the area beyond this (m) insets them that much more, at most this many times.
 KEEP_INSIDE_TOLERANCE_M = 0.2
@@ -812,7 +814,7 @@ class Planner:
         if self.budget_s is None or self.cut_short is not None or self.phase in ("return", "done"):
             return
         home_s = (
-            RETURN_DETOUR * math.dist(self.pos_local, self._recovery_local) / self.params.speed_mps
+            RETURN_DETOUR * math.dist(self.pos_local, self._recovery_local) / self._homeward_mps()
             + RETURN_RESERVE_S
         )
         if self.t_s + home_s < self.budget_s:
@@ -825,6 +827,19 @@ class Planner:
         self.event(self.cut_short)
         self.outcome.notes.append(self.cut_short)
         self.go_home()
+
+    def _homeward_mps(self) -> float:
+        """The speed over ground (m/s) the way home is reckoned at: the cruise speed less the
+        strongest current, ``max_current`` or the one measured (the way home may run
+        straight into it), never under RETURN_SLOWEST_FRACTION of the cruise speed. A
+        0.3 m/s vehicle in a 0.11 m/s current reckoned its way home at 0.3 m/s and was
+        still 9 m from it at ``--max-time`` (the bench's reach current_3 at 0.3 m/s)."""
+        speed = self.params.speed_mps
+        measured = (
+            math.hypot(*self.current.ne_mps) if self.current.trust_s >= CURRENT_TRUST_S else 0.0
+        )
+        against = max(self.params.max_current_mps, measured)
+        return max(RETURN_SLOWEST_FRACTION * speed, speed - against)
 
     def _resync(self) -> None:
         """The vehicle stopped flying the list by itself: fly on from where it is."""
