@@ -582,3 +582,14 @@ def test_the_way_home_goes_round_a_drifting_patch_where_it_has_drifted(lake: Par
     # Without a drift the estimate stays where it was gone round.
     planner.patch_estimates[0] = dataclasses.replace(est, drift_local_mps=None)
     assert planner.drifted_patches().is_empty
+
+
+def test_a_slow_vehicle_escaping_is_sent_waypoints_it_has_not_reached_yet(tmp_path: Path) -> None:
+    """The bench's lake current_3 at 0.3 m/s: the law's escape arc (half the tracking
+    speed at the full turn rate) had a 0.43 m radius, its waypoints 0.85 m and 0.29 m from
+    the vehicle, inside the 1 m acceptance radius: every list was reached as soon as it
+    was sent, and the vehicle, never thrusting, drifted with the 0.12 m/s current 8.9 m
+    into the patch. The arcs are now never tighter than 0.7 of the acceptance radius."""
+    doc = bench_summary(tmp_path, "current", "lake", "current_3", RobustTracker(), speed_mps=0.3)
+    assert doc["score"]["max_intrusion_m"] <= 1.0, doc["score"]
+    assert doc["score"]["contour_coverage"] >= 0.95

@@ -50,6 +50,7 @@ from shapely.geometry.base import BaseGeometry
 from shapely.ops import nearest_points, split, unary_union
 from shapely.validation import make_valid
 
+from zenomission.estimate import vehicle_model
 from zenomission.perception.patch import enclosed_region
 from zenomission.planning.planner import Finished, Fly, Lost, Planner, Step
 from zenomission.route import into
@@ -59,6 +60,11 @@ ZENO_TURN_RADIUS_M = 0.5 / math.radians(20.0)
 #: A loop round a patch is at least this long (m) per full turn: less is a vehicle turning
 #: on the spot (or nearly), not going round anything.
 LOOP_MIN_M = 10.0
+#: The law's arcs are never tighter than this fraction of the acceptance radius (m), so
+#: that their waypoints lie outside it (at Zeno's 0.5 m/s the escape arc's radius is
+#: 0.72 m, its points 1.2 m away: unchanged; at 0.3 m/s it was 0.43 m, its points 0.85 m
+#: and 0.29 m away).
+MIN_ARC_RADIUS_FRACTION = 0.7
 #: A squeeze whose waypoints (clamped into the clearance) lie all nearer than this (m) to
 #: the vehicle makes no progress: it is over.
 SQUEEZE_PROGRESS_M = 1.5
@@ -423,6 +429,11 @@ class RobustTracker:
             distances = self.lookahead_m
         else:
             distances = self.lookahead_m
+        # An arc tighter than the waypoints can say: points within the acceptance radius are
+        # reached as soon as sent, and the vehicle, never thrusting, drifts with the water
+        # (a 0.3 m/s vehicle escaping on a 0.43 m radius was set 8.9 m into the patch).
+        tightest_m = MIN_ARC_RADIUS_FRACTION * vehicle_model(planner.params).accept_radius_m
+        speed = max(speed, abs(omega) * tightest_m)
         pts = arc_points(a, b, heading, omega, speed, distances)
         # The border is reached when the nearest lookahead point leaves the area (shrunk);
         # farther ones extrapolate the turn of the moment and would stop the arc early.
