@@ -1368,9 +1368,9 @@ class Planner:
         again); at Zeno's 0.5 m/s nothing changes."""
         p = self.params
         slow = math.sqrt(2.0 * p.accel_mps2 * ARRIVAL_COAST_M)
-        if not waypoints or max(w.speed_mps for w in waypoints) <= slow:
+        fast = max((w.speed_mps for w in waypoints), default=0.0)
+        if fast <= slow:
             return waypoints
-        fast = max(w.speed_mps for w in waypoints)
         brake_m = (fast**2 - slow**2) / (2.0 * p.accel_mps2)
         brake_m += vehicle_model(p).accept_radius_m
         path: list[tuple[float, float]] = [self.pos_local]
