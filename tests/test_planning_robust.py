@@ -584,6 +584,37 @@ def test_the_way_home_goes_round_a_drifting_patch_where_it_has_drifted(lake: Par
     assert planner.drifted_patches().is_empty
 
 
+def test_the_way_home_looks_as_far_ahead_for_a_drifting_patch_as_the_budget_does(
+    lake: Params,
+) -> None:
+    """Against a current the way home is slower, and a drifting patch drifts further
+    meanwhile: the way home keeps clear of where it will be by the time the time budget
+    reckons the vehicle home (at the cruise speed less the current), not by the time it
+    would be home at the cruise speed."""
+    from zenomission.planning.planner import RETURN_DETOUR
+
+    rec = np.asarray(lake.area.to_local(lake.recovery_ll_deg))
+    centre = np.asarray(lake.area.polygon.centroid.coords[0])
+    start = (float(centre[0]), float(centre[1]))
+    est = PatchEstimate(
+        Point(*(centre + 10.0)).buffer(3.0), 0.0, 100.0, True, 50.0, (0.01, 0.0), 8.0
+    )
+    against = dataclasses.replace(lake, max_current_mps=0.3)
+    for params, speed in ((lake, lake.speed_mps), (against, lake.speed_mps - 0.3)):
+        planner = _planner(params, start)
+        planner.patch_estimates.append(est)
+        asked: list[float] = []
+        drifted = planner.drifted_patches
+
+        def spy(ahead_s: float = 0.0, drifted=drifted, asked=asked) -> object:  # type: ignore[no-untyped-def]
+            asked.append(ahead_s)
+            return drifted(ahead_s)
+
+        planner.drifted_patches = spy  # type: ignore[method-assign]
+        planner.safe_return()
+        assert asked == [RETURN_DETOUR * math.dist(start, rec) / speed]
+
+
 def test_a_slow_vehicle_escaping_is_sent_waypoints_it_has_not_reached_yet(tmp_path: Path) -> None:
     """The bench's lake current_3 at 0.3 m/s: the law's escape arc (half the tracking
     speed at the full turn rate) had a 0.43 m radius, its waypoints 0.85 m and 0.29 m from

@@ -1412,7 +1412,8 @@ class Planner:
         """Shortest path to the recovery point that keeps RETURN_MARGIN_M from every cell the
         map holds at or above soglia, inside the area shrunk by border_clearance."""
         rec = self.area.to_local(self.params.recovery_ll_deg)
-        on_the_way_s = RETURN_DETOUR * math.dist(self.pos_local, rec) / self.params.speed_mps
+        # As the time budget reckons it: against the current, a slow way home.
+        on_the_way_s = RETURN_DETOUR * math.dist(self.pos_local, rec) / self._homeward_mps()
         obstacle = unary_union(
             [self.patches, self.patch_region(), self.drifted_patches(on_the_way_s)]
         )
