@@ -162,17 +162,18 @@ def phases_of(records: list[dict[str, Any]]) -> list[str]:
 def bench_summary(
     folder: Path, family: str, area: str, stem: str, tracker: Any, speed_mps: float | None = None
 ) -> dict[str, Any]:
-    """The summary of one bench mission (``family`` generated into ``folder``, 7 seeds; the
-    ``area`` parameter file, scenario ``stem``), flown by ``tracker`` as the bench flies
-    it: the planner told the scenario's lag and navigation error, the bench's time limit;
-    at ``speed_mps`` (m/s) if given, as the speed runs set ``speed`` in the file."""
+    """The summary of one bench mission (``family`` generated into ``folder``, 7 seeds or as
+    many as ``stem`` needs; the ``area`` parameter file, scenario ``stem``), flown by
+    ``tracker`` as the bench flies it: the planner told the scenario's lag and navigation
+    error, the bench's time limit; at ``speed_mps`` (m/s) if given, as the speed runs set
+    ``speed`` in the file."""
     from zenomission.bench.families import write_suite
     from zenomission.bench.runner import BASE_TIME_S, TIME_PER_M2_S, told
     from zenomission.sim.run import simulate
     from zenomission.sim.scenario import require_scenario
     from zenomission.sim.score import summary
 
-    pairs = write_suite(folder, (family,), seeds=7)
+    pairs = write_suite(folder, (family,), seeds=max(7, int(stem.rsplit("_", 1)[1]) + 1))
     params_path, scen_path = next(
         (p, s) for p, s in pairs if p.name.startswith(area) and s.stem == stem
     )

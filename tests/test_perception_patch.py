@@ -175,6 +175,24 @@ def test_an_arc_begun_midway_and_turned_back_at_the_border_is_no_loop(sigma: flo
     assert abs(est.region_m.area / true.area - 1.0) <= 0.15
 
 
+def test_the_normals_of_a_track_that_doubles_back_all_point_to_the_patch() -> None:
+    """A track down to the border at y = 0 and back up beside itself, the patch's side
+    (x > 0) known only higher up: near the border neither probe tells, and the points
+    there take the side of the nearest that can. Going by that point's sign alone, those
+    on the way down took it from the way back, whose normals are reversed, and pointed
+    away from the patch (the bench's reach vertex_6: the estimate on the wrong side of
+    the track, IoU 0)."""
+    from zenomission.perception.patch import inward_normals
+
+    down = np.column_stack([np.zeros(80), np.linspace(8.0, 0.2, 80)])
+    back = np.column_stack([np.full(80, 0.15), np.linspace(0.2, 8.0, 80)])
+    line = np.vstack([down, back])
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(line, axis=0).T))])
+    inward = inward_normals(line, s, box(0.3, 3.0, 8.0, 6.0))
+    assert inward is not None
+    assert (inward[:, 0] > 0.5).all(), np.round(inward[inward[:, 0] <= 0.5], 2)
+
+
 def test_too_few_readings_give_no_estimate() -> None:
     r = track_round(8.0, 8.0, 51.0, 0.4, (0.0, 0.0))[:5]
     assert estimate_patch(r, LEVEL, Polygon(), AREA, completed=True) is None

@@ -442,6 +442,22 @@ def test_a_patch_in_a_pocket_of_the_border_ends_its_arc_and_the_mission(tmp_path
     assert doc["score"]["final_distance_to_recovery_m"] <= 3.0
 
 
+def test_retracing_the_track_after_turning_back_at_the_border_closes_no_loop(
+    tmp_path: Path,
+) -> None:
+    """The bench's held-out reach vertex_9: a patch in a corner, met 3 m from one side.
+    The vehicle went round it to the other side, turned back there and retraced its
+    track; coming back past where it began "closed the loop", the part of the patch on
+    the first side never gone round, and the estimate (from a track that only doubled
+    back) lay beside the patch, IoU 0.006. A loop now closes only on track flown since
+    the turn back: the vehicle goes on to the border on the first side."""
+    doc = bench_summary(tmp_path, "vertex", "reach", "vertex_9", RobustTracker())
+    assert doc["finished"]
+    assert any("covered from border to border" in note for note in doc["notes"]), doc["notes"]
+    assert doc["score"]["patches"][0]["iou"] >= 0.8
+    assert doc["score"]["max_intrusion_m"] <= 1.0
+
+
 def _blocked_way_in(lake: Params) -> tuple[Planner, np.ndarray, Polygon]:
     """A vehicle 0.5 m inside the border at the middle of a side, and a patch gone round
     right between it and the nearest point well inside the clearance."""

@@ -224,8 +224,18 @@ def inward_normals(
     known = np.flatnonzero(sign != 0)
     if len(known) == 0:
         return None
-    nearest = known[np.clip(np.searchsorted(known, np.arange(len(sign))), 0, len(known) - 1)]
-    out: FloatArray = normal * sign[nearest][:, None]
+    # A point that cannot tell takes the side that the nearest one that can (in the plane)
+    # points to. The sign of the next one along the track would flip it where the track
+    # doubles back: turned back at the border, the normals of the way back are the way
+    # out's reversed (the bench's reach vertex_6: the estimate on the wrong side, IoU 0).
+    unknown = np.flatnonzero(sign == 0)
+    if len(unknown):
+        tree = shapely.STRtree(shapely.points(line_m[known]))
+        nearest = known[tree.query_nearest(shapely.points(line_m[unknown]), all_matches=False)[1]]
+        told = normal[nearest] * sign[nearest][:, None]
+        agree = np.einsum("ij,ij->i", normal[unknown], told)
+        sign[unknown] = np.where(agree >= 0.0, 1.0, -1.0)
+    out: FloatArray = normal * sign[:, None]
     return out
 
 

@@ -858,7 +858,12 @@ class RobustTracker:
         near = np.hypot(pts[:, 0] - pos[0], pts[:, 1] - pos[1]) <= self.close_m
         full = np.abs(self.turned_rad - turned) >= math.radians(340)
         far = self.travelled_m - run > LOOP_MIN_M
-        matches = np.flatnonzero(near & full & far & np.array(self.loop_open))
+        # Turned back at the border, the vehicle retraces its track the other way round:
+        # coming back past where it began closes nothing (the bench's held-out reach
+        # vertex_9 "closed" there, the patch on the other side never gone round, and its
+        # estimate fell on the wrong side of the track). Only a loop flown since counts.
+        since = np.arange(len(self.loop)) >= (self.border_at_index if self.border_hits else 0)
+        matches = np.flatnonzero(near & full & far & since & np.array(self.loop_open))
         if not len(matches):
             return False
         j = int(matches[-1])  # the tightest loop
