@@ -193,6 +193,22 @@ def test_the_normals_of_a_track_that_doubles_back_all_point_to_the_patch() -> No
     assert (inward[:, 0] > 0.5).all(), np.round(inward[inward[:, 0] <= 0.5], 2)
 
 
+def test_an_arc_keeps_the_piece_the_tracker_went_round_not_the_largest() -> None:
+    """An arc's patch side may come in pieces: the one the tracker's region overlaps is
+    the patch, however small (the largest was the ground where the vehicle backed off the
+    border beside a small patch: the bench's reach drift_6, IoU 0); with no overlap at
+    all, the largest."""
+    from shapely.geometry import MultiPolygon
+
+    from zenomission.perception.patch import _most_of
+
+    small, large = box(0, 0, 2, 2), box(5, 0, 10, 5)
+    hint = box(-1, -1, 1.5, 1.5)
+    assert _most_of(MultiPolygon([small, large]), hint).equals(small)
+    assert _most_of(MultiPolygon([small, large]), box(20, 20, 21, 21)).equals(large)
+    assert _most_of(Polygon(), hint).is_empty
+
+
 def test_too_few_readings_give_no_estimate() -> None:
     r = track_round(8.0, 8.0, 51.0, 0.4, (0.0, 0.0))[:5]
     assert estimate_patch(r, LEVEL, Polygon(), AREA, completed=True) is None

@@ -458,6 +458,17 @@ def test_retracing_the_track_after_turning_back_at_the_border_closes_no_loop(
     assert doc["score"]["max_intrusion_m"] <= 1.0
 
 
+def test_a_small_patch_at_the_border_is_estimated_where_it_was_gone_round(
+    tmp_path: Path,
+) -> None:
+    """The bench's reach drift_6: a 6 m2 patch against the border, its arc flown, then the
+    vehicle backed off beside it. The ground it backed off over made the larger piece of
+    the arc's patch side, and was taken for the patch: IoU 0."""
+    doc = bench_summary(tmp_path, "drift", "reach", "drift_6", RobustTracker())
+    assert doc["finished"]
+    assert doc["score"]["patches"][0]["iou"] >= 0.6
+
+
 def _blocked_way_in(lake: Params) -> tuple[Planner, np.ndarray, Polygon]:
     """A vehicle 0.5 m inside the border at the middle of a side, and a patch gone round
     right between it and the nearest point well inside the clearance."""

@@ -295,6 +295,17 @@ def contour_region_of(region: BaseGeometry) -> BaseGeometry:
     return best if best.area > 0 else Polygon()
 
 
+def _most_of(region: BaseGeometry, hint: BaseGeometry) -> BaseGeometry:
+    """The polygon of ``region`` that overlaps ``hint`` (the tracker's own region) most,
+    or the largest if none does. The largest alone could be the ground beside the patch
+    where the vehicle backed off the border: a small patch at the border came out there,
+    beside the one the tracker had gone round (the bench's reach drift_6, IoU 0)."""
+    parts = [g for g in getattr(region, "geoms", [region]) if isinstance(g, Polygon) and g.area > 0]
+    if not parts:
+        return Polygon()
+    return max(parts, key=lambda g: (round(g.intersection(hint).area, 9), g.area))
+
+
 def drift_applies(
     velocity_mps: FloatArray, rms_m: float, fixed_rms_m: float, span_s: float
 ) -> bool:
@@ -464,7 +475,7 @@ def estimate_patch(
         reach = hint.buffer(MAX_SHIFT_M).intersection(area_polygon)
         # An opening drops the slivers that the ends of the arc see along the border.
         opened = region_from_contour(pts, contour.inward, reach).buffer(-OPENING_M)
-        region = contour_region_of(opened.buffer(OPENING_M))
+        region = _most_of(opened.buffer(OPENING_M), hint)
     region = region.intersection(area_polygon).simplify(SIMPLIFY_M)
     return PatchEstimate(
         region_m=region,
