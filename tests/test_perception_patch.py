@@ -200,13 +200,13 @@ def test_an_arc_keeps_the_piece_the_tracker_went_round_not_the_largest() -> None
     all, the largest."""
     from shapely.geometry import MultiPolygon
 
-    from zenomission.perception.patch import _most_of
+    from zenomission.perception.patch import contour_region_of
 
     small, large = box(0, 0, 2, 2), box(5, 0, 10, 5)
     hint = box(-1, -1, 1.5, 1.5)
-    assert _most_of(MultiPolygon([small, large]), hint).equals(small)
-    assert _most_of(MultiPolygon([small, large]), box(20, 20, 21, 21)).equals(large)
-    assert _most_of(Polygon(), hint).is_empty
+    assert contour_region_of(MultiPolygon([small, large]), hint).equals(small)
+    assert contour_region_of(MultiPolygon([small, large]), box(20, 20, 21, 21)).equals(large)
+    assert contour_region_of(Polygon(), hint).is_empty
 
 
 def test_too_few_readings_give_no_estimate() -> None:

@@ -286,23 +286,17 @@ def contour_region(points_m: FloatArray) -> BaseGeometry:
     return contour_region_of(enclosed_region(points_m))
 
 
-def contour_region_of(region: BaseGeometry) -> BaseGeometry:
-    """The largest polygon of a geometry (empty if it has none)."""
-    parts = [g for g in getattr(region, "geoms", [region]) if isinstance(g, Polygon)]
-    if not parts:
-        return Polygon()
-    best = max(parts, key=lambda g: g.area)
-    return best if best.area > 0 else Polygon()
-
-
-def _most_of(region: BaseGeometry, hint: BaseGeometry) -> BaseGeometry:
-    """The polygon of ``region`` that overlaps ``hint`` (the tracker's own region) most,
-    or the largest if none does. The largest alone could be the ground beside the patch
-    where the vehicle backed off the border: a small patch at the border came out there,
-    beside the one the tracker had gone round (the bench's reach drift_6, IoU 0)."""
+def contour_region_of(region: BaseGeometry, hint: BaseGeometry | None = None) -> BaseGeometry:
+    """The largest polygon of a geometry (empty if it has none); with ``hint`` (the
+    tracker's own region), the one that overlaps it most, the largest if none does. The
+    largest alone could be the ground beside the patch where the vehicle backed off the
+    border: a small patch at the border came out there, beside the one the tracker had
+    gone round (the bench's reach drift_6, IoU 0)."""
     parts = [g for g in getattr(region, "geoms", [region]) if isinstance(g, Polygon) and g.area > 0]
     if not parts:
         return Polygon()
+    if hint is None:
+        return max(parts, key=lambda g: g.area)
     return max(parts, key=lambda g: (round(g.intersection(hint).area, 9), g.area))
 
 
@@ -475,7 +469,7 @@ def estimate_patch(
         reach = hint.buffer(MAX_SHIFT_M).intersection(area_polygon)
         # An opening drops the slivers that the ends of the arc see along the border.
         opened = region_from_contour(pts, contour.inward, reach).buffer(-OPENING_M)
-        region = _most_of(opened.buffer(OPENING_M), hint)
+        region = contour_region_of(opened.buffer(OPENING_M), hint)
     region = region.intersection(area_polygon).simplify(SIMPLIFY_M)
     return PatchEstimate(
         region_m=region,

@@ -246,6 +246,8 @@ class Planner:
         #: the vehicle's corners at its speed (see _kept_inside): trackers keep it too.
         self.corner_margin_m = 0.0
         self.area = params.area
+        #: The vehicle's motion limits (from the parameter file's envelope), planned with.
+        self.model = vehicle_model(params)
         self.fast = FastFrame(params.area.frame)
         self.tracker = tracker
         #: Every list goes through the guard: no waypoint outside the work area.
@@ -254,7 +256,7 @@ class Planner:
             params.area,
             lambda text: log(self.t_s, text),
             state=self._vehicle_state,
-            model=vehicle_model(params),
+            model=self.model,
             nav_m=HOLD_INSIDE_NAV_FRACTION * params.nav_uncertainty_m,
             unknown_current_mps=self._unknown_current_mps,
         )
@@ -1126,7 +1128,7 @@ class Planner:
         keeps the vehicle inside the area at its speed: the stub's model flies it from here,
         and any excursion outside (a corner taken fast) is added to the inset and tried
         again. The vehicle's envelope, not a rule of thumb, sets the margin."""
-        model = vehicle_model(self.params)
+        model = self.model
         extra = 0.0
         pts = pattern(extra)
         for _ in range(KEEP_INSIDE_TRIES):
@@ -1372,7 +1374,7 @@ class Planner:
         if fast <= slow:
             return waypoints
         brake_m = (fast**2 - slow**2) / (2.0 * p.accel_mps2)
-        brake_m += vehicle_model(p).accept_radius_m
+        brake_m += self.model.accept_radius_m
         path: list[tuple[float, float]] = [self.pos_local]
         path += [(float(q[0]), float(q[1])) for q in (self.area.to_local(w.ll) for w in waypoints)]
         out = list(waypoints)

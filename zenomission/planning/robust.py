@@ -50,7 +50,6 @@ from shapely.geometry.base import BaseGeometry
 from shapely.ops import nearest_points, split, unary_union
 from shapely.validation import make_valid
 
-from zenomission.estimate import vehicle_model
 from zenomission.perception.patch import enclosed_region
 from zenomission.planning.planner import Finished, Fly, Lost, Planner, Step
 from zenomission.route import into
@@ -432,7 +431,7 @@ class RobustTracker:
         # An arc tighter than the waypoints can say: points within the acceptance radius are
         # reached as soon as sent, and the vehicle, never thrusting, drifts with the water
         # (a 0.3 m/s vehicle escaping on a 0.43 m radius was set 8.9 m into the patch).
-        tightest_m = MIN_ARC_RADIUS_FRACTION * vehicle_model(planner.params).accept_radius_m
+        tightest_m = MIN_ARC_RADIUS_FRACTION * planner.model.accept_radius_m
         speed = max(speed, abs(omega) * tightest_m)
         pts = arc_points(a, b, heading, omega, speed, distances)
         # The border is reached when the nearest lookahead point leaves the area (shrunk);
