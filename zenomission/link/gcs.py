@@ -224,12 +224,19 @@ class GroundLink:
         The vehicle drives the transfer (it requests each item and asks again when one is
         lost); on a silence the last item asked for is sent again, and MISSION_COUNT while
         nothing was asked yet. ``tries`` silences in a row end it.
+
+        The last item's acceptance can be lost on its way back: the vehicle has the list
+        and, no longer receiving, answers the repeat with silence (Zeno) or MAV_MISSION_ERROR
+        (ArduPilot). Then the list is read back, and the upload stands if it is the one sent
+        (a 10 %-lossy radio otherwise turned one upload in ten into five time-outs and a
+        refusal, the vehicle standing meanwhile).
         """
         ts, tc = self.target
         name = TYPE_NAMES[mission_type]
         self.conn.mav.mission_count_send(ts, tc, len(items), mission_type)
         asked: int | None = None
         misses = 0
+        last_sent = False
         while misses < self.tries:
             msg = self._wait(
                 lambda m: (
@@ -240,6 +247,8 @@ class GroundLink:
             )
             if msg is None:
                 misses += 1
+                if last_sent and misses >= 2 and self._holds(items, mission_type):
+                    return
                 if asked is None:
                     self.conn.mav.mission_count_send(ts, tc, len(items), mission_type)
                 else:
@@ -252,19 +261,32 @@ class GroundLink:
                     continue  # a late answer to an earlier clear or upload, not to this one
                 if msg.type == mavlink.MAV_MISSION_INVALID_SEQUENCE:
                     continue  # ArduPilot: an item it did not ask for (a repeat); it asks again
+                if last_sent and misses and self._holds(items, mission_type):
+                    return  # the repeat of the last item reached a vehicle no longer receiving
                 result = mavlink.enums["MAV_MISSION_RESULT"][msg.type].name
                 said = f" ({self.last_said})" if self.last_said else ""
                 raise LinkError(f"the vehicle refused the {name} upload: {result}{said}")
             if 0 <= msg.seq < len(items):
                 misses = 0
                 asked = msg.seq
+                last_sent = asked == len(items) - 1
                 send_item(self.conn, ts, tc, items[msg.seq]._replace(mission_type=mission_type))
         raise LinkError(f"{name} upload: no answer after {self.tries} tries")
 
-    def download_items(self, mission_type: int = MISSION) -> list[Item]:
-        """Read the vehicle's items of one type back."""
+    def _holds(self, items: Sequence[Item], mission_type: int) -> bool:
+        """Whether the vehicle's list of ``mission_type`` is ``items`` (read back; item 0,
+        the home, is the vehicle's own on ArduPilot and is not compared)."""
+        try:
+            back = self.download_items(mission_type, tries=2)
+        except LinkError:
+            return False
+        return len(back) == len(items) and same_items(items[1:], back[1:]) is None
+
+    def download_items(self, mission_type: int = MISSION, tries: int | None = None) -> list[Item]:
+        """Read the vehicle's items of one type back (asking for the count ``tries`` times,
+        default ``self.tries``)."""
         ts, tc = self.target
-        for _ in range(self.tries):
+        for _ in range(tries or self.tries):
             self.conn.mav.mission_request_list_send(ts, tc, mission_type)
             msg = self._wait(
                 lambda m: (

@@ -371,6 +371,9 @@ class SitlVehicle:
     def _item(self, msg: Any) -> None:
         up = self.upload
         if up is None:
+            # As ArduPilot answers an item when no upload is in progress (a repeat of the
+            # last one, whose acceptance was lost).
+            self._ack(msg, mavlink.MAV_MISSION_ERROR, getattr(msg, "mission_type", MISSION))
             return
         item = item_from_msg(msg)
         if item.seq != len(up.items):
