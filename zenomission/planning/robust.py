@@ -112,6 +112,23 @@ def sliding_turn_rate(
     return -direction * omega_max * max(-1.0, min(1.0, s / eps))
 
 
+def plane_gradient(
+    samples: np.ndarray, min_spread_m: float = 0.2
+) -> tuple[tuple[float, float], float] | None:
+    """The unit vector (a, b) up the plane fitted to ``samples`` (rows of Local a, b in m
+    and a reading in percent) and its slope (percent per metre); None with fewer than 10
+    samples, or ones whose positions lie within ``min_spread_m`` (rms) of a line."""
+    if len(samples) < 10:
+        return None
+    xy = samples[:, :2] - samples[:, :2].mean(axis=0)
+    if np.linalg.svd(xy, compute_uv=False)[-1] / math.sqrt(len(xy)) < min_spread_m:
+        return None
+    design = np.column_stack([np.ones(len(xy)), xy])
+    (_, ga, gb), *_ = np.linalg.lstsq(design, samples[:, 2], rcond=None)
+    norm = math.hypot(ga, gb)
+    return ((ga / norm, gb / norm), norm) if norm > 1e-9 else None
+
+
 def arc_points(
     a: float, b: float, heading_rad: float, omega: float, speed: float, distances: tuple[float, ...]
 ) -> list[tuple[float, float]]:
@@ -135,6 +152,10 @@ def arc_points(
     return out
 
 
+#: Approaching, the vehicle is on the level (and goes round) within this fraction of it.
+APPROACH_BAND = 0.15
+#: ... and below it, climbs the gradient of the readings of its last APPROACH_FIT_M (m).
+APPROACH_FIT_M = 8.0
 #: A vehicle inside the patch slower than this fraction of the tracking speed (standing
 #: through replacements) heads for a place below the level at least BACK_OUT_MIN_M (m)
 #: and at most BACK_OUT_MAX_M away.
@@ -197,6 +218,8 @@ class RobustTracker:
     #: The next stretch is the law's turn away, not the model's (see _replace_due).
     law_next: bool = False
     plan_model: bool = False
+    #: The stretch flown climbs the gradient to the level (approaching, see _uphill).
+    plan_uphill: bool = False
     omegas: list[float] = field(default_factory=list)
     escape_speed_fraction: float = 0.5
     escape_window_s: float = 4.0
@@ -393,6 +416,10 @@ class RobustTracker:
                             if run >= back[2]:
                                 self.loop_open[k] = False
                     return self._planned(planner, pts, 0.0, True, phase)
+        if self.start is None:
+            up = self._uphill(planner, c, inner)
+            if up is not None:
+                return self._planned(planner, up, 0.0, False, phase, uphill=True)
         escape = omega * self.direction <= -self.omega_max_rps * 0.999
         heading = planner.yaw_local_rad
         law_next, self.law_next = self.law_next, False
@@ -557,6 +584,7 @@ class RobustTracker:
         escape: bool,
         phase: str,
         note: str = "",
+        uphill: bool = False,
     ) -> Fly:
         """Remember the stretch about to be flown (to tell when it runs out, or the law
         disagrees with it) and return it."""
@@ -565,6 +593,7 @@ class RobustTracker:
         self.plan_omega = omega
         self.flying_t = None
         self.plan_escape = escape
+        self.plan_uphill = uphill
         return Fly(tuple(pts), phase, note, planner.params.contour_speed_mps)
 
     def _simplified(
@@ -623,6 +652,8 @@ class RobustTracker:
         reserve = max(1.0, speed * (notice + 1.0)) + planner.commander.lead_m(speed)
         if self._remaining_m(planner.pos_local) < reserve:
             return True
+        if self.plan_uphill:
+            return self.start is not None  # climbed to the level: the law takes over
         if self.start is None or self.squeezing_at is not None or not self.plan_model:
             # Approaching, squeezing, or no model yet: the law's short legs, replaced when it turns away
             # or disagrees with the leg.
@@ -658,21 +689,50 @@ class RobustTracker:
         ) > speed * self.gradient_pct_m * math.sin(self.heading_band_rad)
         return strayed and since >= self._gap_s(planner)
 
+    def _uphill(
+        self, planner: Planner, c: float, inner: BaseGeometry
+    ) -> list[tuple[float, float]] | None:
+        """Approaching, well below the level (``c`` percent): a straight stretch up the
+        gradient of the recent readings, as far as the level is by that gradient (at least
+        the law's look-ahead, at most ``max_stretch_m``); None where the readings lie along
+        a line (they show no gradient: the law's legs) or the stretch would leave ``inner``.
+
+        The law alone keeps the reading's rise at ``gamma * delta_pct`` per second, which
+        it can only judge while moving: on a link where every replacement stops the
+        vehicle, each restart read as no rise, and the law turned it round and round below
+        the level (the lake's round patch over the MAVLink protocol at a 0.2 s round trip:
+        960 s approaching at 25-41 % of a 51 % level)."""
+        level = self._level(planner)
+        if c >= (1.0 - APPROACH_BAND) * level:
+            return None
+        run_now = self.samples[-1][3] if self.samples else 0.0
+        fit = plane_gradient(
+            np.asarray([q[:3] for q in self.samples if run_now - q[3] <= APPROACH_FIT_M])
+        )
+        if fit is None:
+            return None
+        (ga, gb), norm = fit
+        reach = (level - c) / norm if norm > 1e-9 else self.max_stretch_m
+        reach = max(self.lookahead_m[-1], min(self.max_stretch_m, reach))
+        n = max(2, math.ceil(reach / self.spacing_m))
+        a, b = planner.pos_local
+        pts = [(a + ga * reach * k / n, b + gb * reach * k / n) for k in range(1, n + 1)]
+        if not all(inner.covers(Point(p)) for p in pts):
+            return None
+        return self._simplified(planner, pts)
+
     def _downhill(self, planner: Planner) -> tuple[float, float] | None:
         """Unit Local vector (a, b) down the plane fitted to the last ``escape_window_s`` of
         readings, or None if their positions lie too near a line to show a gradient."""
-        recent = np.asarray(
-            [r for r in planner.recent if r[0] >= planner.t_s - self.escape_window_s]
-        )
-        if len(recent) < 10:
-            return None
-        xy = recent[:, 2:4] - recent[:, 2:4].mean(axis=0)
-        if np.linalg.svd(xy, compute_uv=False)[-1] / math.sqrt(len(xy)) < 0.2:
-            return None
-        design = np.column_stack([np.ones(len(xy)), xy])
-        (_, ga, gb), *_ = np.linalg.lstsq(design, recent[:, 1], rcond=None)
-        norm = math.hypot(ga, gb)
-        return (-ga / norm, -gb / norm) if norm > 1e-9 else None
+        fit = self._gradient(planner)
+        return None if fit is None else (-fit[0][0], -fit[0][1])
+
+    def _gradient(self, planner: Planner) -> tuple[tuple[float, float], float] | None:
+        """The unit Local vector (a, b) up the plane fitted to the last ``escape_window_s``
+        of readings and its slope (percent per metre), or None if their positions lie too
+        near a line to show a gradient."""
+        recent = [r for r in planner.recent if r[0] >= planner.t_s - self.escape_window_s]
+        return plane_gradient(np.asarray([(r[2], r[3], r[1]) for r in recent]))
 
     def _back_out(self, planner: Planner) -> tuple[float, float, float] | None:
         """Unit Local vector (a, b) towards the last place (at least BACK_OUT_MIN_M, at most
@@ -807,7 +867,7 @@ class RobustTracker:
         if len(self.samples) > 400:
             del self.samples[:100]
         if self.start is None:
-            if abs(c - level) < 0.15 * level:
+            if abs(c - level) < APPROACH_BAND * level:
                 self._learn_gradient(planner)
                 self.start, self.start_t = pos, planner.t_s
                 self.turned_rad = 0.0
