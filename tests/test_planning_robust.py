@@ -9,11 +9,12 @@ from pathlib import Path
 from typing import cast
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LineString, Point, Polygon
 
-from conftest import bench_summary
+from conftest import ROOT, bench_summary
 from zenomission.params import Params
 from zenomission.perception.patch import PatchEstimate
 from zenomission.planning.command import Commander
@@ -651,3 +652,24 @@ def test_a_slow_vehicle_escaping_is_sent_waypoints_it_has_not_reached_yet(tmp_pa
     doc = bench_summary(tmp_path, "current", "lake", "current_3", RobustTracker(), speed_mps=0.3)
     assert doc["score"]["max_intrusion_m"] <= 1.0, doc["score"]
     assert doc["score"]["contour_coverage"] >= 0.95
+
+
+@pytest.mark.parametrize(("rtt_s", "protocol"), [(0.2, "mavlink"), (0.6, "ros")])
+def test_approaching_over_a_link_that_stops_the_vehicle_climbs_to_the_level(
+    lake: Params, rtt_s: float, protocol: str
+) -> None:
+    """The lake's round patch, met at 40 % for a 51 % level, over links where every
+    replacement stops Zeno for a while. The law, reading each restart as no rise, kept
+    turning the vehicle round below the level: 960 s approaching over the MAVLink protocol
+    at a 0.2 s round trip, 661 s over ROS at 0.6 s. It now climbs the readings' gradient."""
+    from zenomission.sim.link import LinkModel
+    from zenomission.sim.run import simulate
+    from zenomission.sim.scenario import require_scenario
+    from zenomission.sim.score import summary
+
+    scen, _ = require_scenario(ROOT / "templates" / "scenarios" / "round.yaml")
+    scen = dataclasses.replace(scen, link=LinkModel(rtt_s, 0.0, protocol))
+    doc = summary(simulate(lake, scen, RobustTracker()))
+    assert doc["circumnavigation"]["completed"]
+    assert doc["phase_durations_s"]["approach"] < 90.0
+    assert doc["score"]["max_intrusion_m"] <= 1.0

@@ -4,7 +4,7 @@ upload -> start.
 One command at a time, chosen from the state last heard, each sent once per state (the
 report's repeated-upload bug stretched a mission to 1 h 40 min) and sent again only
 after a retry time without the state changing. The retry time follows the round trip
-the link shows (three round trips, at least ``min_retry_s``).
+the link shows (two round trips, at least ``min_retry_s``).
 
 Whatever happens, the next command comes from the state the vehicle reports, so a
 refusal or an unexpected state (a short list already COMPLETED when the pause arrives)
@@ -207,7 +207,9 @@ class Sequencer:
         return True
 
     def _retry_s(self) -> float:
-        return max(self.min_retry_s, 3.0 * self.srtt_s)
+        # Two round trips: over 48 lossy missions (10 % lost, 0.6-2 s round trips) three
+        # took the vehicle more than 1 m into the patch 7 times, two 2 times, 1.5 4 times.
+        return max(self.min_retry_s, 2.0 * self.srtt_s)
 
     def _trouble(self, command: str, state: str, tries: int) -> None:
         """``tries`` sends of ``command`` left the vehicle in ``state``: say so, and give up
