@@ -153,6 +153,14 @@ patches_option = click.option(
     help="GeoJSON of the patches gone round: each one's estimated soglia contour, area, "
     "centroid, when, drift ([lon, lat]).",
 )
+frame_option = click.option(
+    "--frame",
+    type=click.Choice(["sub", "boat"]),
+    default="sub",
+    show_default=True,
+    help="With --autopilot ardupilot: ArduSub (steered by position and velocity) or "
+    "ArduRover on a boat (by velocity).",
+)
 max_time_option = click.option(
     "--max-time",
     "max_time_s",

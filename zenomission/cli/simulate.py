@@ -16,6 +16,7 @@ from zenomission.cli.options import (
     end_run,
     explore_option,
     force_option,
+    frame_option,
     load_or_exit,
     load_scenario_or_exit,
     log_option,
@@ -67,6 +68,16 @@ def check_outputs(paths: list[str | None], force: bool) -> None:
 )
 @max_time_option
 @click.option(
+    "--autopilot",
+    type=click.Choice(["zeno", "ardupilot"]),
+    default="zeno",
+    show_default=True,
+    help="The vehicle's autopilot: Zeno's mission manager (every list replaced with pause, "
+    "delete, upload, start), or ArduPilot as fly commands it (missions in AUTO, stretches "
+    "steered in GUIDED without stopping).",
+)
+@frame_option
+@click.option(
     "--mission",
     "mission_file",
     type=click.Path(dir_okay=False),
@@ -85,6 +96,8 @@ def command(
     patches_file: str | None,
     plot_file: str | None,
     max_time_s: float,
+    autopilot: str,
+    frame: str,
     mission_file: str | None,
     force: bool,
 ) -> None:
@@ -140,6 +153,8 @@ def command(
                 progress=progress,
                 replay=replay,
                 writer=writer,
+                autopilot=autopilot,
+                frame=frame,
             )
     except BaseException:
         writer.abandon()

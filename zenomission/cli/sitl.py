@@ -6,6 +6,7 @@ import click
 
 from zenomission.cli.console import err_console
 from zenomission.cli.options import (
+    frame_option,
     load_or_exit,
     load_scenario_or_exit,
     master_option,
@@ -48,13 +49,7 @@ from zenomission.cli.options import (
     help="The vehicle's personality: Zeno's mission manager, or enough of ArduPilot (arming, "
     "modes, AUTO, GUIDED) to rehearse fly without the real autopilot.",
 )
-@click.option(
-    "--frame",
-    type=click.Choice(["sub", "boat"]),
-    default="sub",
-    show_default=True,
-    help="With --autopilot ardupilot: ArduSub (sub) or ArduRover on a boat (boat).",
-)
+@frame_option
 @click.option(
     "--latency",
     "latency_s",

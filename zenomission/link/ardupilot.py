@@ -41,6 +41,7 @@ from zenomission.link.mav import MISSION, Item, mavlink, mission_items
 from zenomission.mission import Mission, Waypoint
 from zenomission.params import Params
 from zenomission.planning.command import CommandStats
+from zenomission.planning.steering import ACCEPT_M, CARROT_S, LEAD_S, TARGET_PERIOD_S, point_ahead
 
 #: Target type masks: position and velocity (ignore acceleration, yaw, yaw rate), and
 #: velocity only (ignore position too).
@@ -48,14 +49,6 @@ POSITION_VELOCITY = 0b110111000000
 VELOCITY_ONLY = 0b110111000111
 #: EKF_STATUS_REPORT flags of a usable horizontal position.
 EKF_READY = mavlink.EKF_POS_HORIZ_ABS | mavlink.EKF_PRED_POS_HORIZ_ABS
-#: A steering target goes this many seconds of travel ahead of the vehicle (Rover), or
-#: this one (Sub: a position just ahead, the velocity doing the rest).
-CARROT_S = 5.0
-LEAD_S = 1.0
-#: Steering targets are sent at this period (s of the vehicle's time).
-TARGET_PERIOD_S = 0.5
-#: A waypoint counts as reached within this distance (m), as the stub's.
-ACCEPT_M = 1.0
 #: After fly sets a mode, a different mode reported within this many seconds (wall) is
 #: the old one still in flight, not a pilot.
 MODE_GRACE_S = 3.0
@@ -489,11 +482,11 @@ class ArduPilotCommander:
         self._next_target_t = self.t_s + TARGET_PERIOD_S
         flavour = self.vehicle.flavour
         if flavour.posvel:
-            target, tangent = _along(stretch, pos, self._speed * LEAD_S)
+            target, tangent = point_ahead(stretch, pos, self._speed * LEAD_S)
             vn, ve = self._speed * tangent
             mask = POSITION_VELOCITY
         else:
-            target, _ = _along(stretch, pos, self._speed * CARROT_S)
+            target, _ = point_ahead(stretch, pos, self._speed * CARROT_S)
             towards = target - pos
             dist = max(float(np.hypot(*towards)), 1e-6)
             vn, ve = self._speed * towards / dist
@@ -519,25 +512,3 @@ class ArduPilotCommander:
             0,
             0,
         )
-
-
-def _along(stretch: np.ndarray, pos: np.ndarray, ahead_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """The point ``ahead_m`` metres along the polyline ``stretch`` (k, 2) past the point of
-    it nearest ``pos`` (on along its last leg past its end), and the unit direction there."""
-    a, b = stretch[:-1], stretch[1:]
-    d = b - a
-    seg = np.hypot(d[:, 0], d[:, 1])
-    rel = pos - a
-    u = np.clip((rel * d).sum(axis=1) / np.maximum(seg * seg, 1e-12), 0.0, 1.0)
-    off = np.hypot(*(rel - u[:, None] * d).T)
-    k = int(np.argmin(off))
-    left = ahead_m + u[k] * seg[k]
-    for j in range(k, len(seg)):
-        unit = d[j] / max(seg[j], 1e-12)
-        if left <= seg[j]:
-            return a[j] + unit * left, unit
-        left -= seg[j]
-    # Past the end: on along the last leg, so that the vehicle keeps its speed until the
-    # next stretch arrives (the tracker replaces a stretch before its end).
-    unit = d[-1] / max(seg[-1], 1e-12)
-    return stretch[-1] + unit * left, unit

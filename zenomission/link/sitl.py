@@ -51,6 +51,7 @@ from zenomission.link.mav import (
 )
 from zenomission.mission import Waypoint
 from zenomission.params import Params
+from zenomission.sim.autopilot import GUIDED_AHEAD_S, GUIDED_TIMEOUT_S
 from zenomission.sim.clock import StubClock
 from zenomission.sim.scenario import Scenario, nav_error_claim_m
 from zenomission.sim.vehicle import CommandRefused, State
@@ -67,10 +68,6 @@ UPLOAD_TIMEOUT_S = 8.0
 EKF_READY_S = 8.0
 #: What a good GPS receiver claims in the open (m), the ArduPilot stub's h_acc at least.
 GOOD_GPS_M = 0.3
-#: A GUIDED velocity is flown as a point this far ahead (s of travel); a velocity target
-#: not renewed for GUIDED_TIMEOUT_S (s) is dropped and the vehicle stops, as ArduSub's.
-GUIDED_AHEAD_S = 3.0
-GUIDED_TIMEOUT_S = 3.0
 
 
 @dataclass(frozen=True)

@@ -38,6 +38,23 @@ RETRY_S = 0.5
 PROTOCOLS = ("ros", "mavlink")
 
 
+def mission_transfer_s(count: int, rtt_s: float, lost: Callable[[], bool]) -> float:
+    """Seconds (s) from MISSION_COUNT sent to the last of ``count`` items at the vehicle
+    over the MAVLink mission protocol, at a round trip of ``rtt_s`` (s), ``lost()`` saying
+    whether each message is lost: the vehicle asks for each item in turn and asks again
+    after its re-request time when the request or the item is lost."""
+    t_s = rtt_s / 2
+    if lost():  # MISSION_COUNT: sent again after the same wait
+        t_s += max(FIRST_RETRY_S, 1.5 * rtt_s)
+    for _ in range(count):
+        retry = max(FIRST_RETRY_S, 1.5 * rtt_s)
+        while lost() or lost():  # the request or the item
+            t_s += retry
+            retry = max(RETRY_S, 1.5 * rtt_s)
+        t_s += rtt_s
+    return t_s
+
+
 @dataclass(frozen=True)
 class LinkModel:
     """A link's round trip (s, simulated), the probability that a message is lost, and
@@ -154,17 +171,7 @@ class SimLink:
 
     def _transfer_s(self, count: int) -> float:
         """Seconds from MISSION_COUNT sent to the last of ``count`` items at the vehicle."""
-        rtt = self.model.rtt_s
-        t_s = rtt / 2
-        if self._lost():  # MISSION_COUNT: sent again after the same wait
-            t_s += max(FIRST_RETRY_S, 1.5 * rtt)
-        for _ in range(count):
-            retry = max(FIRST_RETRY_S, 1.5 * rtt)
-            while self._lost() or self._lost():  # the request or the item
-                t_s += retry
-                retry = max(RETRY_S, 1.5 * rtt)
-            t_s += rtt
-        return t_s
+        return mission_transfer_s(count, self.model.rtt_s, self._lost)
 
     def _apply(self, t_s: float, command: str, args: tuple[Any, ...]) -> None:
         try:

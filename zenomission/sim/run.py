@@ -28,6 +28,7 @@ from zenomission.params import Params
 from zenomission.planning.planner import Planner, Tracker
 from zenomission.planning.sequencer import Sequencer
 from zenomission.record import LogWriter, RunResult
+from zenomission.sim.autopilot import SimAutopilot
 from zenomission.sim.field import Field
 from zenomission.sim.link import SimLink
 from zenomission.sim.navigation import NavErrorModel
@@ -36,6 +37,8 @@ from zenomission.sim.sensor import Sensor
 from zenomission.sim.vehicle import State, Vehicle
 
 NAV_HZ = 10.0
+#: The vehicles ``simulate`` flies: Zeno's mission manager, or ArduPilot.
+AUTOPILOTS = ("zeno", "ardupilot")
 #: The vehicle is integrated in steps no longer than this (s).
 MAX_STEP_S = 0.1
 
@@ -55,13 +58,19 @@ def simulate(
     progress: Callable[[float], None] | None = None,
     replay: Mission | None = None,
     writer: LogWriter | None = None,
+    autopilot: str = "zeno",
+    frame: str = "sub",
 ) -> RunResult:
     """Run one mission in closed loop until the planner is done or ``max_time_s`` (s).
 
     ``seed`` overrides the scenario's; it seeds every random draw (sensor noise, link
     losses). With ``replay`` the planner flies that mission, from its home, instead of
     exploring. With ``writer`` the log is written as the run goes (the caller closes it).
+    ``autopilot`` is the vehicle's: Zeno's mission manager (``zeno``) or ArduPilot
+    (``ardupilot``, :mod:`zenomission.sim.autopilot`; ``frame`` ``sub`` or ``boat``).
     """
+    if autopilot not in AUTOPILOTS:
+        raise ValueError(f"autopilot {autopilot!r}: one of {', '.join(AUTOPILOTS)}")
     run_seed = scenario.seed if seed is None else seed
     rng = np.random.default_rng(run_seed)
     fast = FastFrame(params.area.frame)
@@ -95,18 +104,38 @@ def simulate(
         pending.append(text)
         result.event_list.append((t_s, text))
 
-    link = SimLink(
-        vehicle,
-        scenario.link,
-        np.random.default_rng([run_seed, 1]),
-        now=lambda: clock.t_s,
-        log=lambda text: log(clock.t_s, text),
-    )
-    commander = Sequencer(link, lambda text: log(clock.t_s, text))
+    link: SimLink | SimAutopilot
+    commander: Sequencer | SimAutopilot
+    reported = [n0, e0]  # the last position reported (NED m): an autopilot steers from it
+    if autopilot == "ardupilot":
+        link = commander = SimAutopilot(
+            vehicle,
+            fast,
+            scenario.link,
+            np.random.default_rng([run_seed, 1]),
+            now=lambda: clock.t_s,
+            here=lambda: (reported[0], reported[1]),
+            log=lambda text: log(clock.t_s, text),
+            frame=frame,
+        )
+    else:
+        link = SimLink(
+            vehicle,
+            scenario.link,
+            np.random.default_rng([run_seed, 1]),
+            now=lambda: clock.t_s,
+            log=lambda text: log(clock.t_s, text),
+        )
+        commander = Sequencer(link, lambda text: log(clock.t_s, text))
     planner = Planner(params, tracker, commander, log, replay=replay.waypoints if replay else None)
     planner.set_budget(max_time_s, f"--max-time {max_time_s:g} s")
     result.planner = planner
-    vehicle.on_reached = lambda i: log(clock.t_s, f"reached waypoint {i}")
+
+    def reached(i: int) -> None:
+        if link.state() != "GUIDED":  # a GUIDED target is no waypoint of the plan
+            log(clock.t_s, f"reached waypoint {i}")
+
+    vehicle.on_reached = reached
     silence = sorted(scenario.nav_silence)
 
     nav_k = 0
@@ -145,6 +174,7 @@ def simulate(
                         pn, pe = pn + dn, pe + de
                         vehicle.nav_dn_m, vehicle.nav_de_m = nav_error.steering_ne_m
                         told = (pn, pe)
+                    reported[0], reported[1] = pn, pe
                     lat, lon = ned2ll(pn, pe)
                     speed, course = vehicle.speed, None
                     if moving_water:  # over ground, as a GPS or a DVL reports it
@@ -195,6 +225,8 @@ def simulate(
                 result.stopped = commander.failure
                 break
             if planner.phase == "done" and vehicle.state is State.COMPLETED:
+                if isinstance(commander, SimAutopilot):
+                    commander.hold()  # as fly leaves it: holding at the recovery point
                 break
     except KeyboardInterrupt as exc:
         # Ctrl-C or SIGTERM (see cli.options.sigterm_as_interrupt): keep what was recorded.

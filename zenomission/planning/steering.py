@@ -1,0 +1,44 @@
+"""Steering an autopilot along a stretch in GUIDED: where its next target is.
+
+Shared by the ground station (:mod:`zenomission.link.ardupilot`, which sends the targets)
+and the simulator's ArduPilot (:mod:`zenomission.sim.autopilot`, which sends them to its
+own vehicle), so that ``simulate --autopilot ardupilot`` steers as ``fly`` does.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: A steering target goes this many seconds of travel ahead of the vehicle (Rover), or
+#: this one (Sub: a position just ahead, the velocity doing the rest).
+CARROT_S = 5.0
+LEAD_S = 1.0
+#: Steering targets are sent at this period (s of the vehicle's time).
+TARGET_PERIOD_S = 0.5
+#: A waypoint counts as reached within this distance (m), as the stub's.
+ACCEPT_M = 1.0
+
+
+def point_ahead(
+    stretch: np.ndarray, pos: np.ndarray, ahead_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The point ``ahead_m`` metres along the polyline ``stretch`` (k, 2; NED m) past the
+    point of it nearest ``pos`` (on along its last leg past its end), and the unit
+    direction there."""
+    a, b = stretch[:-1], stretch[1:]
+    d = b - a
+    seg = np.hypot(d[:, 0], d[:, 1])
+    rel = pos - a
+    u = np.clip((rel * d).sum(axis=1) / np.maximum(seg * seg, 1e-12), 0.0, 1.0)
+    off = np.hypot(*(rel - u[:, None] * d).T)
+    k = int(np.argmin(off))
+    left = ahead_m + u[k] * seg[k]
+    for j in range(k, len(seg)):
+        unit = d[j] / max(seg[j], 1e-12)
+        if left <= seg[j]:
+            return a[j] + unit * left, unit
+        left -= seg[j]
+    # Past the end: on along the last leg, so that the vehicle keeps its speed until the
+    # next stretch arrives (the tracker replaces a stretch before its end).
+    unit = d[-1] / max(seg[-1], 1e-12)
+    return stretch[-1] + unit * left, unit
