@@ -95,7 +95,7 @@ def test_a_stretch_is_steered_without_stopping_and_targets_that_stop_stop_the_ve
     assert 6.5 < rig.vehicle.e < 10.0 and abs(rig.vehicle.n) < 0.5
     rig.ap.replace(rig.waypoints([(5.0 * k, 0.0) for k in range(1, 21)]))
     # The last target left at 20 s and arrived half a round trip later: still followed.
-    rig.run(21.5)
+    rig.run(21.0)
     assert rig.vehicle.speed > 0.3
     rig.run(20.0 + 0.5 + GUIDED_TIMEOUT_S + 2.5)
     assert rig.vehicle.speed < 0.05  # dropped: standing until the mission is in

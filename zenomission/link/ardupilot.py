@@ -11,9 +11,10 @@ return) is uploaded with the mission protocol and flown in AUTO, ending on a
 NAV_LOITER_UNLIM at its last point (the vehicle holds there, in AUTO, instead of
 changing mode by itself); a steered stretch (approach, circumnavigation) is flown in
 GUIDED with SET_POSITION_TARGET_GLOBAL_INT twice a second of the vehicle's time, so
-the vehicle never stops: on ArduSub a position just ahead on the stretch with the
-stretch's velocity there (a position alone is flown at a crawl, about 0.15 m/s: the
-vehicle keeps planning to stop at it); on ArduRover a velocity towards a point
+the vehicle never stops: on ArduSub the point of the stretch nearest the vehicle with
+the stretch's velocity there (a position alone is flown at a crawl, about 0.15 m/s: the
+vehicle keeps planning to stop at it; a position ahead is flown faster than the velocity
+says, see ``zenomission.planning.steering``); on ArduRover a velocity towards a point
 ``CARROT_S`` ahead (Rover refuses DO_CHANGE_SPEED in GUIDED and would drive at its
 WP_SPEED). Both stop by themselves if the targets stop coming (3 s). The speed is set
 with DO_CHANGE_SPEED once AUTO runs (ArduSub ignores a mission's own). On ArduSub depth

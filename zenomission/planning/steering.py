@@ -9,10 +9,13 @@ from __future__ import annotations
 
 import numpy as np
 
-#: A steering target goes this many seconds of travel ahead of the vehicle (Rover), or
-#: this one (Sub: a position just ahead, the velocity doing the rest).
+#: A steering target goes this many seconds of travel ahead of the vehicle (Rover: a
+#: velocity towards it). ArduSub is given the point of the stretch LEAD_S ahead of the
+#: nearest with the stretch's velocity there: any lead is a position error its position
+#: controller closes on top of that velocity (1 s took a BlueROV2 round the patch at a
+#: median 0.83 m/s for 0.5 commanded in ArduSub SITL; 0.3 s at 0.64; none at 0.55).
 CARROT_S = 5.0
-LEAD_S = 1.0
+LEAD_S = 0.0
 #: Steering targets are sent at this period (s of the vehicle's time).
 TARGET_PERIOD_S = 0.5
 #: A waypoint counts as reached within this distance (m), as the stub's.

@@ -12,10 +12,10 @@ goes on meanwhile with what it was doing: a GUIDED target is followed for
 ``GUIDED_TIMEOUT_S``, then the vehicle stops.
 
 A steered stretch (approach, circumnavigation) is flown in GUIDED: twice a second of
-simulated time, a target on the stretch ahead of the reported position (a position
-``LEAD_S`` of travel ahead with the stretch's velocity for a vectored sub, a velocity
-towards a point ``CARROT_S`` ahead for a boat) leaves for the vehicle, half a round trip
-away, or is lost. The vehicle never stops between stretches: Zeno's mission manager
+simulated time, a target on the stretch from the reported position (the nearest point
+with the stretch's velocity for a vectored sub, a velocity towards a point ``CARROT_S``
+ahead for a boat: :mod:`zenomission.planning.steering`) leaves for the vehicle, half a
+round trip away, or is lost. The vehicle never stops between stretches: Zeno's mission manager
 charges pause, delete, upload and start for every replacement; an autopilot in GUIDED
 takes the next target on the fly.
 
