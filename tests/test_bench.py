@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import math
 import os
 from pathlib import Path
@@ -99,7 +100,9 @@ def test_the_real_water_families_are_what_they_say_and_fly(tmp_path: Path, famil
         assert doc["patches"] and doc["score"]["patches"][0]["iou"] >= 0.5
 
 
-def _dies_on(params: str, scenario: str, tracker: str, exploration: str | None) -> dict[str, str]:
+def _dies_on(
+    params: str, scenario: str, tracker: str, exploration: str | None, autopilot: str
+) -> dict[str, str]:
     """A mission whose process is killed: always for a scenario named 'kills', the first
     time for one named 'flaky' (a marker file next to it says it was tried)."""
     path = Path(scenario)
@@ -122,9 +125,44 @@ def test_a_process_killed_mid_run_has_its_missions_run_again(
     from zenomission.errors import ZenoError
 
     monkeypatch.setattr(execute, "run_mission", _dies_on)
-    jobs = [("p", str(tmp_path / name), "robust", None) for name in ("a", "flaky", "b", "c")]
+    jobs = [
+        ("p", str(tmp_path / name), "robust", None, "zeno") for name in ("a", "flaky", "b", "c")
+    ]
     rows = execute.run_local(jobs, 2)
     assert [r["scenario"] for r in rows] == ["a", "flaky", "b", "c"]
-    jobs.insert(2, ("p", str(tmp_path / "kills"), "robust", None))
+    jobs.insert(2, ("p", str(tmp_path / "kills"), "robust", None, "zeno"))
     with pytest.raises(ZenoError, match=r"kills \(robust\): the process running this mission died"):
         execute.run_local(jobs, 2)
+
+
+def test_bench_flies_its_missions_on_ardupilot_when_asked(tmp_path: Path) -> None:
+    """``--autopilot ardupilot``: the same suite on the simulator's ArduPilot (GUIDED round
+    the patch, no stops), said in the report; the missions differ from Zeno's."""
+    rows = {}
+    for autopilot in ("zeno", "ardupilot"):
+        out = tmp_path / autopilot
+        proc = run_cli(
+            "bench",
+            "--families",
+            "round",
+            "--seeds",
+            "1",
+            "--trackers",
+            "robust",
+            "--autopilot",
+            autopilot,
+            "--no-examples",
+            "-o",
+            str(out),
+        )
+        assert proc.returncode == 0, proc.stderr
+        report = (out / "report.md").read_text()
+        assert ("Every mission flown on `--autopilot ardupilot`." in report) == (
+            autopilot == "ardupilot"
+        )
+        with (out / "missions.csv").open() as f:
+            rows[autopilot] = list(csv.DictReader(f))
+    assert all(r["completed"] == "True" for r in rows["ardupilot"])
+    assert [r["mission_time_s"] for r in rows["zeno"]] != [
+        r["mission_time_s"] for r in rows["ardupilot"]
+    ]

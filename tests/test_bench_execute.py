@@ -76,7 +76,7 @@ def test_the_same_report_as_local_processes(
 
 
 def test_a_killed_workers_mission_is_run_again(suite: Path, local: Path, cluster: Any) -> None:
-    jobs = [(str(p), str(s), "robust", None) for p, s in read_suite(suite)]
+    jobs = [(str(p), str(s), "robust", None, "zeno") for p, s in read_suite(suite)]
     killed: list[tuple[str, list[str]]] = []
     with distributed.Client(cluster, set_as_default=False) as watcher:
 

@@ -2,7 +2,8 @@
 
 Both take the same jobs and return the same rows, in job order, so a report does not
 depend on where it was computed. A job is ``(params_path, scenario_path, tracker,
-exploration)`` (exploration None: the tracker's own).
+exploration, autopilot)`` (exploration None: the tracker's own; autopilot ``zeno`` or
+``ardupilot``, see :func:`zenomission.sim.run.simulate`).
 On a cluster the files' contents travel with the job, so the workers need zenomission
 (the same version) but not the suite's folder.
 """
@@ -22,7 +23,7 @@ from urllib.parse import urlsplit
 from zenomission.bench.runner import run_mission
 from zenomission.errors import InputError, ZenoError
 
-Job = tuple[str, str, str, str | None]
+Job = tuple[str, str, str, str | None, str]
 Row = dict[str, Any]
 #: Called with (job index, row) as each mission's result arrives.
 OnResult = Callable[[int, Row], None]
@@ -64,9 +65,9 @@ def run_local(jobs: Sequence[Job], workers: int, on_result: OnResult | None = No
     )
 
 
-def _texts(job: Job) -> tuple[str, str, str, str, str, str | None]:
+def _texts(job: Job) -> tuple[str, str, str, str, str, str | None, str]:
     """The job as (params file name, its text, scenario path under the suite, its text,
-    tracker, exploration): what a worker with no access to our files needs."""
+    tracker, exploration, autopilot): what a worker with no access to our files needs."""
     params, scen = Path(job[0]), Path(job[1])
     return (
         params.name,
@@ -75,6 +76,7 @@ def _texts(job: Job) -> tuple[str, str, str, str, str, str | None]:
         scen.read_text(encoding="utf-8"),
         job[2],
         job[3],
+        job[4],
     )
 
 
@@ -85,6 +87,7 @@ def run_mission_texts(
     scen_text: str,
     tracker: str,
     exploration: str | None,
+    autopilot: str = "zeno",
 ) -> Row:
     """:func:`run_mission` on files given by content, laid out as in a suite folder in a
     temporary directory of the worker (the row names only the file names)."""
@@ -94,7 +97,7 @@ def run_mission_texts(
         scen.parent.mkdir(parents=True, exist_ok=True)
         params.write_text(params_text, encoding="utf-8")
         scen.write_text(scen_text, encoding="utf-8")
-        return run_mission(str(params), str(scen), tracker, exploration)
+        return run_mission(str(params), str(scen), tracker, exploration, autopilot)
 
 
 def _worker_version() -> str:

@@ -172,12 +172,15 @@ def markdown(
     trackers: Sequence[str],
     default: str,
     exploration: str | None = None,
+    autopilot: str = "zeno",
 ) -> str:
     """The report: the targets for the default tracker, then a table per family and tracker
-    (each exploring with ``exploration``, default its own)."""
+    (each exploring with ``exploration``, default its own; on ``autopilot``)."""
     out = ["# zenomission bench", ""]
     if exploration is not None:
         out += [f"Every tracker explored with `--explore {exploration}`.", ""]
+    if autopilot != "zeno":
+        out += [f"Every mission flown on `--autopilot {autopilot}`.", ""]
     for tracker in trackers:
         sub = [r for r in rows if r["tracker"] == tracker]
         out += [

@@ -41,17 +41,24 @@ def told(params: Params, scen: Scenario, max_time_s: float) -> Params:
 
 
 def run_mission(
-    params_path: str, scenario_path: str, tracker: str, exploration: str | None = None
+    params_path: str,
+    scenario_path: str,
+    tracker: str,
+    exploration: str | None = None,
+    autopilot: str = "zeno",
 ) -> dict[str, Any]:
     """Run one mission with ``tracker`` (exploring with ``exploration``, default the
-    tracker's own) and return its metrics (one CSV row)."""
+    tracker's own) on ``autopilot`` (``zeno`` or ``ardupilot``) and return its metrics
+    (one CSV row)."""
     params = load_params(params_path).params
     if params is None:
         raise InputError(f"{params_path}: not a usable parameter file")
     scen, _ = require_scenario(scenario_path)
     max_time = BASE_TIME_S + TIME_PER_M2_S * params.area.area_m2
     params = told(params, scen, max_time)
-    result = simulate(params, scen, make_tracker(tracker, exploration), max_time_s=max_time)
+    result = simulate(
+        params, scen, make_tracker(tracker, exploration), max_time_s=max_time, autopilot=autopilot
+    )
     doc = summary(result)
     sc = doc["score"]
     circ = doc["circumnavigation"]

@@ -74,6 +74,14 @@ def _csv_list(value: str, known: tuple[str, ...] | list[str], what: str) -> tupl
     help="Draw the PNG grid of example runs.",
 )
 @explore_option
+@click.option(
+    "--autopilot",
+    type=click.Choice(["zeno", "ardupilot"]),
+    default="zeno",
+    show_default=True,
+    help="The vehicle every mission flies: Zeno's mission manager, or ArduPilot as fly "
+    "commands it (simulate --autopilot ardupilot; a vectored sub).",
+)
 @click.option("--force", is_flag=True, help="Overwrite an existing report.")
 def command(
     suite_dir: str | None,
@@ -85,6 +93,7 @@ def command(
     report_dir: str,
     examples: bool,
     explore: str | None,
+    autopilot: str,
     force: bool,
 ) -> None:
     """Run every scenario of a suite with each tracker and write a report.
@@ -132,7 +141,7 @@ def command(
             raise InputError(
                 f"{suite_dir}: no suite here (expected AREA.params.yaml and AREA/*.yaml)"
             )
-    jobs = [(str(p), str(s), t, explore) for t in names for p, s in pairs]
+    jobs = [(str(p), str(s), t, explore, autopilot) for t in names for p, s in pairs]
     progress = None
     on_result = None
     if err_console.is_terminal:
@@ -158,10 +167,12 @@ def command(
             progress.stop()
     default = DEFAULT_TRACKER if DEFAULT_TRACKER in names else names[0]
     write_atomic(out / "missions.csv", csv_text(rows), force=True)
-    write_atomic(report_md, markdown(rows, names, default, explore), force=True)
+    write_atomic(report_md, markdown(rows, names, default, explore, autopilot), force=True)
     write_atomic(out / "missions.json", json.dumps(rows, indent=1) + "\n", force=True)
     if examples:
-        write_atomic(out / "examples.png", _examples(pairs, default, explore), force=True)
+        write_atomic(
+            out / "examples.png", _examples(pairs, default, explore, autopilot), force=True
+        )
     figures_table(
         f"targets, tracker {default} ({sum(r['tracker'] == default for r in rows)} missions)",
         [
@@ -175,7 +186,9 @@ def command(
     )
 
 
-def _examples(pairs: list[tuple[Path, Path]], tracker: str, explore: str | None) -> bytes:
+def _examples(
+    pairs: list[tuple[Path, Path]], tracker: str, explore: str | None, autopilot: str
+) -> bytes:
     """One run per family (the first scenario of each on the first area), drawn in a grid."""
     from zenomission.bench.report import grid_png
     from zenomission.bench.runner import family_of
@@ -197,7 +210,10 @@ def _examples(pairs: list[tuple[Path, Path]], tracker: str, explore: str | None)
         images.append(
             (
                 f"{fam} ({scen_path.parent.name})",
-                run_png(simulate(params, scen, make_tracker(tracker, explore)), dpi=60),
+                run_png(
+                    simulate(params, scen, make_tracker(tracker, explore), autopilot=autopilot),
+                    dpi=60,
+                ),
             )
         )
     return grid_png(images)
