@@ -105,6 +105,20 @@ def test_a_stretch_is_steered_without_stopping_and_targets_that_stop_stop_the_ve
     assert rig.vehicle.speed > 0.3 and rig.ap.state() == "AUTO"
 
 
+def test_a_mission_replaced_on_its_way_never_reaches_the_vehicle() -> None:
+    """A stretch asked for while a mission is still going up replaces it: the mission's
+    start, still on its way, is dropped when it arrives."""
+    rig = Rig(LinkModel(0.7, 0.0, "mavlink"))  # the mission arrives between two targets
+    rig.ap.replace(rig.waypoints([(5.0 * k, 0.0) for k in range(1, 11)]))
+    rig.run(5.0)
+    rig.ap.replace(rig.waypoints([(0.0, 2.0 * k) for k in range(1, 40)]), steer=True)
+    for until in np.arange(7.0, 30.0, 0.1):  # the mission would have arrived at 9.9 s
+        rig.run(float(until))
+        assert len(rig.vehicle.mission) == 1, until  # a GUIDED target, never the mission
+    assert rig.ap.state() == "GUIDED"
+    assert rig.vehicle.e > 5.0 and abs(rig.vehicle.n) < 0.5
+
+
 def _run(params: Params, scenario: str, **kw: object) -> tuple[dict, list[str]]:
     scen, _ = require_scenario(ROOT / scenario)
     link = kw.pop("link", None)

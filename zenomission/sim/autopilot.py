@@ -104,8 +104,11 @@ class SimAutopilot:
         self._next_target_t = 0.0
         self._target_until: float | None = None
         self._mission_in = False  # the AUTO mission flown has reached the vehicle
-        self._queue: list[tuple[float, int, str, Any]] = []
+        self._queue: list[tuple[float, int, int, str, Any]] = []
         self._seq = 0
+        #: Each list replaces the last: what is still on its way for an earlier one (a
+        #: mission whose upload a stretch cut short, its targets) is dropped on arrival.
+        self._list = 0
 
     # --- the Commander interface -------------------------------------------------------------
     @property
@@ -187,8 +190,10 @@ class SimAutopilot:
     def deliver(self, t_s: float) -> None:
         """Deliver to the vehicle what is due at ``t_s``; drop a GUIDED target not renewed."""
         while self._queue and self._queue[0][0] <= t_s + 1e-12:
-            _, _, kind, payload = heapq.heappop(self._queue)
+            _, _, of_list, kind, payload = heapq.heappop(self._queue)
             v = self.vehicle
+            if kind != "halt" and of_list != self._list:
+                continue
             if kind == "target":
                 wp, until = payload
                 v.steer([wp])
@@ -214,7 +219,9 @@ class SimAutopilot:
     def _send(self, t_s: float, kind: str, payload: Any) -> None:
         """Something sent at ``t_s`` (s) that reaches the vehicle half a round trip later."""
         self._seq += 1
-        heapq.heappush(self._queue, (t_s + self.model.rtt_s / 2, self._seq, kind, payload))
+        heapq.heappush(
+            self._queue, (t_s + self.model.rtt_s / 2, self._seq, self._list, kind, payload)
+        )
 
     def _command_s(self) -> float:
         """Seconds (s) a command takes to be acknowledged, retries included."""
@@ -228,6 +235,7 @@ class SimAutopilot:
         """Work out when the ground station is done with ``waypoints`` and what reaches the
         vehicle when."""
         t = self.t_s
+        self._list += 1
         self.stats.uploads += 1
         if self.steer:
             self._stretch = np.asarray(
