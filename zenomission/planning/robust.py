@@ -694,8 +694,9 @@ class RobustTracker:
     def _uphill(
         self, planner: Planner, c: float, inner: BaseGeometry
     ) -> list[tuple[float, float]] | None:
-        """Approaching, well below the level (``c`` percent): a straight stretch up the
-        gradient of the recent readings, as far as the level is by that gradient (at least
+        """Approaching, well below the level (``c`` percent): a straight stretch that climbs
+        the plane fitted to the readings of the last APPROACH_FIT_M of track, at
+        UPHILL_ANGLE_RAD to its gradient, as far as the level is by that plane (at least
         the law's look-ahead, at most ``max_stretch_m``); None where the readings lie along
         a line (they show no gradient: the law's legs) or the stretch would leave ``inner``.
 
@@ -717,7 +718,7 @@ class RobustTracker:
         # Across the gradient at UPHILL_ANGLE_RAD, the patch on the side the law keeps it
         # (on the right for direction +1: headings turn from a towards b): met obliquely,
         # the level is then followed with a smaller turn than from straight up the
-        # gradient, which took a 1.5 m/s boat's 0.75 m/s approach 1.03 m in.
+        # gradient, which took a 1.5 m/s vehicle 1.03 m in (the bench's reach noise5_4).
         up = math.atan2(gb, ga) - self.direction * UPHILL_ANGLE_RAD
         ua, ub = math.cos(up), math.sin(up)
         rise = norm * math.cos(UPHILL_ANGLE_RAD)
