@@ -156,8 +156,6 @@ def arc_points(
 APPROACH_BAND = 0.15
 #: ... and below it, climbs the gradient of the readings of its last APPROACH_FIT_M (m).
 APPROACH_FIT_M = 8.0
-#: ... at this angle (rad) to the gradient, towards the way it will go round.
-UPHILL_ANGLE_RAD = math.radians(45.0)
 #: A vehicle inside the patch slower than this fraction of the tracking speed (standing
 #: through replacements) heads for a place below the level at least BACK_OUT_MIN_M (m)
 #: and at most BACK_OUT_MAX_M away.
@@ -694,11 +692,11 @@ class RobustTracker:
     def _uphill(
         self, planner: Planner, c: float, inner: BaseGeometry
     ) -> list[tuple[float, float]] | None:
-        """Approaching, well below the level (``c`` percent): a straight stretch that climbs
-        the plane fitted to the readings of the last APPROACH_FIT_M of track, at
-        UPHILL_ANGLE_RAD to its gradient, as far as the level is by that plane (at least
-        the law's look-ahead, at most ``max_stretch_m``); None where the readings lie along
-        a line (they show no gradient: the law's legs) or the stretch would leave ``inner``.
+        """Approaching, well below the level (``c`` percent): a straight stretch up the
+        gradient of the plane fitted to the readings of the last APPROACH_FIT_M of track, as
+        far as the level is by that plane (at least the law's look-ahead, at most
+        ``max_stretch_m``); None where the readings lie along a line (they show no
+        gradient: the law's legs) or the stretch would leave ``inner``.
 
         The law alone keeps the reading's rise at ``gamma * delta_pct`` per second, which
         it can only judge while moving: on a link where every replacement stops the
@@ -715,18 +713,11 @@ class RobustTracker:
         if fit is None:
             return None
         (ga, gb), norm = fit
-        # Across the gradient at UPHILL_ANGLE_RAD, the patch on the side the law keeps it
-        # (on the right for direction +1: headings turn from a towards b): met obliquely,
-        # the level is then followed with a smaller turn than from straight up the
-        # gradient, which took a 1.5 m/s vehicle 1.03 m in (the bench's reach noise5_4).
-        up = math.atan2(gb, ga) - self.direction * UPHILL_ANGLE_RAD
-        ua, ub = math.cos(up), math.sin(up)
-        rise = norm * math.cos(UPHILL_ANGLE_RAD)
-        reach = (level - c) / rise if rise > 1e-9 else self.max_stretch_m
+        reach = (level - c) / norm if norm > 1e-9 else self.max_stretch_m
         reach = max(self.lookahead_m[-1], min(self.max_stretch_m, reach))
         n = max(2, math.ceil(reach / self.spacing_m))
         a, b = planner.pos_local
-        pts = [(a + ua * reach * k / n, b + ub * reach * k / n) for k in range(1, n + 1)]
+        pts = [(a + ga * reach * k / n, b + gb * reach * k / n) for k in range(1, n + 1)]
         if not all(inner.covers(Point(p)) for p in pts):
             return None
         return self._simplified(planner, pts)
