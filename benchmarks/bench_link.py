@@ -12,6 +12,7 @@ With ``--fly`` the same missions are also flown by ``zenomission fly`` against
 ``--speedup`` (default 10): the figures the README quotes for a radio link.
 
     python benchmarks/bench_link.py [--rtt 0.2,0.6,1.0,2.0] [--loss 0,0.1] [--protocol ros|mavlink] [--fly]
+    python benchmarks/bench_link.py --rtt 0.6,1.0,2.0 --loss 0.1 --seeds 8   # the retry sweep
 """
 
 from __future__ import annotations
@@ -32,8 +33,11 @@ LAKE = ROOT / "templates" / "laghetti_campo.yaml"
 SCENARIOS = ("round", "border")
 
 
-def simulated(scenario: str, rtt_s: float, loss: float, protocol: str = "ros") -> dict:
-    """One simulated mission's figures with the link model (rtt_s, loss)."""
+def simulated(
+    scenario: str, rtt_s: float, loss: float, protocol: str = "ros", seed: int | None = None
+) -> dict:
+    """One simulated mission's figures with the link model (rtt_s, loss), with ``seed``
+    (default the scenario's)."""
     from zenomission.params import load_params
     from zenomission.planning.trackers import TRACKERS
     from zenomission.sim.link import LinkModel
@@ -45,7 +49,7 @@ def simulated(scenario: str, rtt_s: float, loss: float, protocol: str = "ros") -
     assert params is not None
     scen, _ = require_scenario(ROOT / "templates" / "scenarios" / f"{scenario}.yaml")
     scen = dataclasses.replace(scen, link=LinkModel(rtt_s, loss, protocol))
-    return _figures(summary(simulate(params, scen, TRACKERS["robust"]())))
+    return _figures(summary(simulate(params, scen, TRACKERS["robust"](), seed=seed)))
 
 
 def _figures(doc: dict) -> dict:
@@ -135,7 +139,17 @@ def main() -> None:
         default="ros",
         help="how simulate's uploads travel: one message, or one round trip per item",
     )
+    ap.add_argument(
+        "--seeds",
+        type=int,
+        default=1,
+        help="with N > 1, each row over seeds 100..100+N-1: completed, tracking time "
+        "(median, mean), missions more than 1 m into the patch, the deepest",
+    )
     args = ap.parse_args()
+    if args.seeds > 1:
+        _sweep(args)
+        return
     rtts = [float(x) for x in args.rtt.split(",")]
     losses = [float(x) for x in args.loss.split(",")]
     grid = [(s, r, p) for s in SCENARIOS for r in rtts for p in losses]
@@ -165,6 +179,48 @@ def main() -> None:
                 f"{r['mission_s'] / base_rows[key[0]]['mission_s']:6.2f} {r['tracking_s']:7.0f} "
                 f"{r['s_per_upload'] or 0:8.1f} {100 * r['standstill']:7.1f}% {r['intrusion_m']:6.2f}"
             )
+    print(f"\n{time.perf_counter() - start:.0f} s")
+
+
+def _sweep(args: argparse.Namespace) -> None:
+    """Each (scenario, round trip, loss) over ``args.seeds`` seeds: the aggregates."""
+    import statistics
+
+    grid = [
+        (s, float(r), float(p))
+        for s in SCENARIOS
+        for r in args.rtt.split(",")
+        for p in args.loss.split(",")
+    ]
+    seeds = range(100, 100 + args.seeds)
+    start = time.perf_counter()
+    with ProcessPoolExecutor(args.workers) as pool:
+        futures = {
+            (key, seed): pool.submit(simulated, *key, args.protocol, seed)
+            for key in grid
+            for seed in seeds
+        }
+        print(
+            f"{'scenario':9} {'rtt s':>5} {'loss':>5} | {'done':>5} {'track s median':>14} "
+            f"{'mean':>6} {'> 1 m in':>8} {'deepest m':>9}"
+        )
+        everything = []
+        for key in grid:
+            rs = [futures[key, seed].result() for seed in seeds]
+            everything += rs
+            track = [r["tracking_s"] for r in rs]
+            deep = [r["intrusion_m"] or 0.0 for r in rs]
+            print(
+                f"{key[0]:9} {key[1]:5.2f} {key[2]:5.2f} | "
+                f"{sum(r['completed'] for r in rs):2d}/{len(rs):<2d} "
+                f"{statistics.median(track):14.0f} {statistics.mean(track):6.0f} "
+                f"{sum(d > 1.0 for d in deep):8d} {max(deep):9.2f}"
+            )
+        print(
+            f"all: tracking {statistics.mean(r['tracking_s'] for r in everything):.0f} s mean, "
+            f"{sum((r['intrusion_m'] or 0.0) > 1.0 for r in everything)} of {len(everything)} "
+            "more than 1 m in"
+        )
     print(f"\n{time.perf_counter() - start:.0f} s")
 
 
