@@ -178,6 +178,25 @@ def test_a_vehicle_that_stops_at_waypoints_holds_its_track_in_a_current() -> Non
     assert worst < 0.5 and t < 130  # 40 m at 0.5 m/s is 80 s; 4 stops, the crab angle
 
 
+@pytest.mark.parametrize("holds", [True, False])
+def test_an_autopilot_holds_its_track_in_a_current_and_zeno_is_set_off_it(holds: bool) -> None:
+    """An autopilot's position controller (``holds_track``: ArduPilot in the simulator and
+    the sitl stub) crabs into a cross current and flies through its waypoints without
+    stopping; Zeno heads through the water for each and is set off the line."""
+    v = Vehicle(_flat, 0.0, 0.0)
+    v.holds_track = holds
+    v.current_ne_mps = (0.0, 0.15)  # across the line
+    v.upload(STRAIGHT)
+    v.start()
+    worst, t = 0.0, 0.0
+    while v.state is State.RUNNING and t < 400:
+        v.advance(0.1)
+        worst = max(worst, abs(v.e))
+        t += 0.1
+    assert v.state is State.COMPLETED
+    assert (worst < 0.5) == holds, worst
+
+
 def test_a_slow_turner_stopping_at_a_corner_does_not_orbit_it() -> None:
     """At 10 deg/s a 90 degree corner onto a 3 m leg leaves the next waypoint inside the
     turning circle of a vehicle setting off at once: it circled the waypoint for 36 s

@@ -634,6 +634,7 @@ class ArduPilotSitl(SitlVehicle):
         self._seqs: list[int] = []
         self._target_until: float | None = None
         self.vehicle.halt()
+        self.vehicle.holds_track = True  # its position controller allows for the current
         self.pilot_done = False
         self._last_status = -1.0
 

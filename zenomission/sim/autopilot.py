@@ -22,7 +22,8 @@ takes the next target on the fly.
 What the vehicle does with a target is the ``sitl`` stub's ArduPilot (a velocity is flown
 as a point ``GUIDED_AHEAD_S`` of travel ahead); its waypoint navigation is the stub's
 (:mod:`zenomission.sim.vehicle`: with ``waypoint_stop`` every AUTO leg ends at rest, as
-ArduSub's). There is no arming, mode refusal or pilot here: those are ``fly``'s to meet.
+ArduSub's), steering its velocity over ground against the current (``holds_track``), as
+an autopilot's position controller does. There is no arming, mode refusal or pilot here: those are ``fly``'s to meet.
 """
 
 from __future__ import annotations
@@ -79,6 +80,7 @@ class SimAutopilot:
         if frame not in FRAMES:
             raise ValueError(f"frame {frame!r}: one of {', '.join(FRAMES)}")
         self.vehicle = vehicle
+        vehicle.holds_track = True  # ArduPilot's position controller allows for the current
         self.fast = fast
         self.model = model
         self.rng = rng

@@ -127,6 +127,10 @@ class Vehicle:
         #: its own estimate (a GPS offset moves its whole track with it).
         self.nav_dn_m = 0.0
         self.nav_de_m = 0.0
+        #: Steers its velocity over ground, the current allowed for, as an autopilot's
+        #: position controller does (ArduPilot in AUTO and GUIDED); Zeno heads through the
+        #: water and is set by it.
+        self.holds_track = False
 
     # --- the mission manager ------------------------------------------------------
     def _go(self, command: str) -> None:
@@ -220,6 +224,20 @@ class Vehicle:
             speed = min(speed, self._rmax * d / (2.0 * side))
         return err, speed
 
+    def _over_ground(self, tn: float, te: float, speed_mps: float) -> tuple[float, float]:
+        """Heading error (rad) and speed through the water (m/s) of an autopilot whose
+        velocity over ground heads for the waypoint (NED m) at ``speed_mps``, the current
+        allowed for (no braking: see :meth:`_to_rest_at` for a vehicle that stops)."""
+        bn, be = tn - self.n, te - self.e
+        d = math.hypot(bn, be)
+        if d < 1e-9:
+            return 0.0, 0.0
+        cn, ce = self.current_ne_mps
+        wn, we = speed_mps * bn / d - cn, speed_mps * be / d - ce
+        err = (math.atan2(we, wn) - self.yaw + _PI) % _TWO_PI - _PI
+        c = math.cos(err)
+        return err, (math.hypot(wn, we) * c if c > 0 else 0.0)
+
     def advance(self, dt_s: float) -> None:
         """Integrate the motion over ``dt_s`` seconds (call with small steps, <= 0.1 s)."""
         # Run for every step of every flight (the simulation's and the planner's model
@@ -238,6 +256,8 @@ class Vehicle:
             te -= self.nav_de_m
             if self.stopping:
                 err, target_speed = self._to_rest_at(tn, te, wp.speed_mps)
+            elif self.holds_track and (self.current_ne_mps[0] or self.current_ne_mps[1]):
+                err, target_speed = self._over_ground(tn, te, wp.speed_mps)
             else:
                 err = math.atan2(te - e, tn - n) - yaw
                 err = (err + _PI) % _TWO_PI - _PI
