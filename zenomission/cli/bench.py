@@ -9,7 +9,7 @@ from typing import Any
 import click
 
 from zenomission.cli.console import console, err_console, figures_table
-from zenomission.cli.options import explore_option
+from zenomission.cli.options import autopilot_option, explore_option
 from zenomission.errors import InputError, OutputExistsError
 from zenomission.fileio import write_atomic
 from zenomission.planning.trackers import DEFAULT_TRACKER, TRACKERS, make_tracker
@@ -74,13 +74,9 @@ def _csv_list(value: str, known: tuple[str, ...] | list[str], what: str) -> tupl
     help="Draw the PNG grid of example runs.",
 )
 @explore_option
-@click.option(
-    "--autopilot",
-    type=click.Choice(["zeno", "ardupilot"]),
-    default="zeno",
-    show_default=True,
-    help="The vehicle every mission flies: Zeno's mission manager, or ArduPilot as fly "
-    "commands it (simulate --autopilot ardupilot; a vectored sub).",
+@autopilot_option(
+    "The vehicle every mission flies: Zeno's mission manager, or ArduPilot as fly "
+    "commands it (simulate --autopilot ardupilot; a vectored sub)."
 )
 @click.option("--force", is_flag=True, help="Overwrite an existing report.")
 def command(

@@ -153,6 +153,19 @@ patches_option = click.option(
     help="GeoJSON of the patches gone round: each one's estimated soglia contour, area, "
     "centroid, when, drift ([lon, lat]).",
 )
+
+
+def autopilot_option(help_text: str) -> Callable[..., Any]:
+    """``--autopilot zeno|ardupilot`` (default zeno), with the command's own help."""
+    return click.option(
+        "--autopilot",
+        type=click.Choice(["zeno", "ardupilot"]),
+        default="zeno",
+        show_default=True,
+        help=help_text,
+    )
+
+
 frame_option = click.option(
     "--frame",
     type=click.Choice(["sub", "boat"]),

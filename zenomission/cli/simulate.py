@@ -13,6 +13,7 @@ from zenomission.cli.console import (
     figures_table,
 )
 from zenomission.cli.options import (
+    autopilot_option,
     end_run,
     explore_option,
     force_option,
@@ -67,14 +68,10 @@ def check_outputs(paths: list[str | None], force: bool) -> None:
     help="Picture of the run (PNG).",
 )
 @max_time_option
-@click.option(
-    "--autopilot",
-    type=click.Choice(["zeno", "ardupilot"]),
-    default="zeno",
-    show_default=True,
-    help="The vehicle's autopilot: Zeno's mission manager (every list replaced with pause, "
+@autopilot_option(
+    "The vehicle's autopilot: Zeno's mission manager (every list replaced with pause, "
     "delete, upload, start), or ArduPilot as fly commands it (missions in AUTO, stretches "
-    "steered in GUIDED without stopping).",
+    "steered in GUIDED without stopping)."
 )
 @frame_option
 @click.option(

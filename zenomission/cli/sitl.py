@@ -6,6 +6,7 @@ import click
 
 from zenomission.cli.console import err_console
 from zenomission.cli.options import (
+    autopilot_option,
     frame_option,
     load_or_exit,
     load_scenario_or_exit,
@@ -41,13 +42,9 @@ from zenomission.cli.options import (
 @click.option(
     "--sysid", type=click.IntRange(1, 255), default=1, show_default=True, help="MAVLink system id."
 )
-@click.option(
-    "--autopilot",
-    type=click.Choice(["zeno", "ardupilot"]),
-    default="zeno",
-    show_default=True,
-    help="The vehicle's personality: Zeno's mission manager, or enough of ArduPilot (arming, "
-    "modes, AUTO, GUIDED) to rehearse fly without the real autopilot.",
+@autopilot_option(
+    "The vehicle's personality: Zeno's mission manager, or enough of ArduPilot (arming, "
+    "modes, AUTO, GUIDED) to rehearse fly without the real autopilot."
 )
 @frame_option
 @click.option(
