@@ -55,6 +55,17 @@ def test_the_time_budget_reckons_the_way_home_against_the_current(
     assert doc["score"]["final_distance_to_recovery_m"] < 3.0, doc["score"]
 
 
+def test_the_time_budget_routes_the_way_home_round_a_patch_in_the_way(tmp_path: Path) -> None:
+    """The bench's reach nav_1 at 0.3 m/s: the patch gone round spans the thin reach, so
+    the way home from the far side runs round it, 4 x the straight line. Reckoned at 1.4 x
+    the straight line, the vehicle headed home 761 s before --max-time and was still on its
+    way when the time ran out. Near the budget's end the way home is now routed."""
+    doc = bench_summary(tmp_path, "nav", "reach", "nav_1", RobustTracker(), speed_mps=0.3)
+    assert doc["cut_short"].startswith("time budget"), doc["cut_short"]
+    # Home before the limit (3.65 m from the point: the navigation's walk, 0.02 m/s^0.5).
+    assert doc["finished"] and not doc["timed_out"]
+
+
 def test_every_bundled_scenario_loads() -> None:
     files = sorted(SCENARIOS.glob("*.yaml"))
     assert len(files) >= 6

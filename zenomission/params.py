@@ -56,6 +56,7 @@ OPTIONAL_DEFAULTS: dict[str, Any] = {
     "control_mode": "depth",
     "altitude": 0.0,
     "recovery": None,  # default: WP0 (canonical)
+    "launch": None,  # default: the recovery point
     "border_clearance": 1.0,
     "nav_uncertainty_m": 0.0,
     "max_current": 0.0,
@@ -65,8 +66,11 @@ OPTIONAL_DEFAULTS: dict[str, Any] = {
     "sensor_lag_s": 0.0,
     "tracking_speed": None,  # default: the cruise speed, capped to turn within 1.4 m
     "waypoint_stop": False,
+    "correct_launch_offset": True,
 }
 CONTROL_MODES = ("depth", "altitude")
+#: A launch point (``launch``) may lie on the shore, but no further (m) outside the area.
+LAUNCH_MAX_OUT_M = 100.0
 #: Going round a patch, the vehicle turns within this radius (m) unless told otherwise:
 #: Zeno's, 0.5 m/s at 20 deg/s.
 TRACKING_TURN_RADIUS_M = 0.5 / math.radians(20.0)
@@ -97,6 +101,9 @@ class Params:
     control_mode: str = "depth"
     altitude_m: float = 0.0
     recovery_ll_deg: LatLon = (0.0, 0.0)
+    #: Where the vehicle is put in the water (lat, lon deg), surveyed; default the recovery
+    #: point. ``simulate`` launches it there unless the scenario says otherwise.
+    launch_ll_deg: LatLon = (0.0, 0.0)
     border_clearance_m: float = 1.0
     #: How wrong (m) the vehicle's position may be: kept from the border on top of the clearance.
     nav_uncertainty_m: float = 0.0
@@ -115,6 +122,9 @@ class Params:
     #: The vehicle comes to rest at every waypoint of a mission (ArduSub in AUTO); steered
     #: stretches (GUIDED) it flies through.
     waypoint_stop: bool = False
+    #: A vehicle launched at the recovery point (within ``nav_uncertainty_m``) has its
+    #: navigation's offset there measured and taken off (see planning/launch.py).
+    correct_launch_offset: bool = True
     area: WorkArea = field(init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -370,6 +380,15 @@ def _validate(
             rd.line("waypoint_stop"), "waypoint_stop", f"is {describe(stop)}", "true or false"
         )
         stop = None
+    launch_fix = raw.get("correct_launch_offset", OPTIONAL_DEFAULTS["correct_launch_offset"])
+    if not isinstance(launch_fix, bool):
+        out.error(
+            rd.line("correct_launch_offset"),
+            "correct_launch_offset",
+            f"is {describe(launch_fix)}",
+            "true or false",
+        )
+        launch_fix = None
 
     vertices = _read_vertices(rd, out, refused)
     recovery: LatLon | None = None
@@ -396,6 +415,24 @@ def _validate(
             recovery = None
     elif "recovery" not in raw:
         recovery = area.vertices_ll_deg[0]
+    launch: LatLon | None = None
+    if "launch" in raw and "launch" not in refused:
+        launch = read_latlon(rd, "launch")
+        if launch is not None:
+            a, b = area.to_local(launch)
+            away = -area.distance_to_border_m(float(a), float(b))
+            if away > LAUNCH_MAX_OUT_M:
+                out.error(
+                    rd.line("launch"),
+                    "launch",
+                    f"is {away:.0f} m outside the work area",
+                    f"a point inside it or within {LAUNCH_MAX_OUT_M:g} m of its border",
+                )
+                launch = None
+    elif "launch" in refused:
+        launch = None
+    else:
+        launch = recovery
 
     values = (
         olocal,
@@ -412,6 +449,7 @@ def _validate(
         mode,
         clearance,
         recovery,
+        launch,
         nav_unc,
         current,
         turn_rate,
@@ -422,7 +460,7 @@ def _validate(
         return None
     if "tracking_speed" in raw and tracking is None:
         return None
-    if stop is None:
+    if stop is None or launch_fix is None:
         return None
     if any(v is None for v in values) or any(
         p.severity == "error" and p.code != ORDER_CODE for p in out.problems
@@ -431,7 +469,7 @@ def _validate(
     assert olocal is not None and cells is not None and radius is not None and size is not None
     assert freq is not None and std is not None and soglia is not None and s_avv is not None
     assert speed is not None and depth is not None and altitude is not None and mode is not None
-    assert clearance is not None and recovery is not None
+    assert clearance is not None and recovery is not None and launch is not None
     return Params(
         source=file,
         olocal_ned_m=(olocal[0], olocal[1], olocal[2]),
@@ -449,6 +487,7 @@ def _validate(
         control_mode=str(mode),
         altitude_m=altitude,
         recovery_ll_deg=recovery,
+        launch_ll_deg=launch,
         border_clearance_m=clearance,
         nav_uncertainty_m=float(nav_unc),  # type: ignore[arg-type]
         max_current_mps=float(current),  # type: ignore[arg-type]
@@ -458,6 +497,7 @@ def _validate(
         sensor_lag_s=float(lag),  # type: ignore[arg-type]
         tracking_speed_mps=tracking,
         waypoint_stop=stop,
+        correct_launch_offset=launch_fix,
     )
 
 

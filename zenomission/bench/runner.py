@@ -26,10 +26,11 @@ def family_of(scenario_path: Path) -> str:
 
 def told(params: Params, scen: Scenario, max_time_s: float) -> Params:
     """The parameters of an operator who heeds ``validate --scenario``: the planner is told
-    the sensor's lag, how wrong the navigation may be over ``max_time_s`` (s), and the
-    strongest current."""
+    the sensor's lag, how wrong the navigation may be over ``max_time_s`` (s), the
+    strongest current, and where the vehicle is launched (the team stands there)."""
     return dataclasses.replace(
         params,
+        launch_ll_deg=scen.start_ll_deg or params.launch_ll_deg,
         sensor_lag_s=scen.lag_s,
         max_current_mps=max(
             params.max_current_mps, math.ceil(100 * math.hypot(*scen.current_ne_mps)) / 100

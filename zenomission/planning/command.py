@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 from zenomission.mission import Waypoint
 
@@ -89,3 +89,64 @@ class Commander(Protocol):
     def notice_s(self) -> float:
         """Vehicle seconds (s) before a stretch runs out that its replacement must be asked
         for: what asking earlier saves (nothing, where every replacement stops the vehicle)."""
+
+
+class Wrapped:
+    """A commander in front of another (``inner``): everything is the inner one's but what
+    a subclass changes (the guard clamps each list, the launch offset shifts it)."""
+
+    def __init__(self, inner: Commander) -> None:
+        self.inner = inner
+
+    def replace(self, waypoints: Sequence[Waypoint], steer: bool = False) -> None:
+        """Pass ``waypoints`` on to the inner commander."""
+        self.inner.replace(waypoints, steer)
+
+    @property
+    def stats(self) -> CommandStats:
+        """The wrapped commander's command statistics."""
+        return self.inner.stats
+
+    @property
+    def failure(self) -> str | None:
+        """Why the wrapped commander gave up (None while it works)."""
+        return self.inner.failure
+
+    @property
+    def busy(self) -> bool:
+        """True while a new list is on its way to the vehicle."""
+        return self.inner.busy
+
+    @property
+    def completed(self) -> bool:
+        """True when the vehicle has flown the current list to its end."""
+        return self.inner.completed
+
+    @property
+    def stalled(self) -> bool:
+        """True when the vehicle stopped flying the list by itself (see the inner commander)."""
+        return self.inner.stalled
+
+    def state_name(self) -> str:
+        """The vehicle's state for the log."""
+        return self.inner.state_name()
+
+    def step(self, t_s: float) -> None:
+        """Send what is due at vehicle time ``t_s`` (s)."""
+        self.inner.step(t_s)
+
+    def replace_cost_s(self) -> float:
+        """Vehicle seconds (s) a replacement is expected to take, measured."""
+        return self.inner.replace_cost_s()
+
+    def lead_m(self, speed_mps: float) -> float:
+        """How far ahead (m) a steered stretch must reach."""
+        return self.inner.lead_m(speed_mps)
+
+    def notice_s(self) -> float:
+        """Vehicle seconds (s) ahead of a stretch's end to ask for its replacement."""
+        return self.inner.notice_s()
+
+    def __getattr__(self, name: str) -> Any:
+        # What only one kind of commander has (the ArduPilot commander's ``vehicle``, ...).
+        return getattr(self.inner, name)

@@ -32,7 +32,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import replace
-from typing import Any
 
 import numpy as np
 from shapely.geometry import Point
@@ -40,7 +39,7 @@ from shapely.geometry import Point
 from zenomission.area import WorkArea
 from zenomission.estimate import STEP_S, VehicleModel, excursion_leg_m
 from zenomission.mission import Waypoint
-from zenomission.planning.command import Commander, CommandStats
+from zenomission.planning.command import Commander, Wrapped
 from zenomission.route import into
 
 #: A waypoint this far (m) outside the border or less counts as on it (rounding).
@@ -101,7 +100,7 @@ def clamp_into_area(
     return tuple(out), moved
 
 
-class Guard:
+class Guard(Wrapped):
     """A :class:`~zenomission.planning.command.Commander` that clamps every list into the
     work area before the commander it wraps sends it; everything else is the wrapped one's."""
 
@@ -116,7 +115,7 @@ class Guard:
         nav_m: float = 0.0,
         unknown_current_mps: Callable[[], float] | None = None,
     ) -> None:
-        self.inner = inner
+        super().__init__(inner)
         self.area = area
         #: Waypoints are kept this far (m) inside the border (the planner keeps its own
         #: clearance; the recovery point, often on the shore, must stay reachable).
@@ -350,53 +349,3 @@ class Guard:
                 if out <= MODEL_TOLERANCE_M:
                     return (turn, *rest)
         return None
-
-    # --- the rest of the Commander interface is the wrapped commander's -------------------
-    @property
-    def stats(self) -> CommandStats:
-        """The wrapped commander's command statistics."""
-        return self.inner.stats
-
-    @property
-    def failure(self) -> str | None:
-        """Why the wrapped commander gave up (None while it works)."""
-        return self.inner.failure
-
-    @property
-    def busy(self) -> bool:
-        """True while a new list is on its way to the vehicle."""
-        return self.inner.busy
-
-    @property
-    def completed(self) -> bool:
-        """True when the vehicle has flown the current list to its end."""
-        return self.inner.completed
-
-    @property
-    def stalled(self) -> bool:
-        """True when the vehicle stopped flying the list by itself (see the inner commander)."""
-        return self.inner.stalled
-
-    def state_name(self) -> str:
-        """The vehicle's state for the log."""
-        return self.inner.state_name()
-
-    def step(self, t_s: float) -> None:
-        """Send what is due at vehicle time ``t_s`` (s)."""
-        self.inner.step(t_s)
-
-    def replace_cost_s(self) -> float:
-        """Vehicle seconds (s) a replacement is expected to take, measured."""
-        return self.inner.replace_cost_s()
-
-    def lead_m(self, speed_mps: float) -> float:
-        """How far ahead (m) a steered stretch must reach."""
-        return self.inner.lead_m(speed_mps)
-
-    def notice_s(self) -> float:
-        """Vehicle seconds (s) ahead of a stretch's end to ask for its replacement."""
-        return self.inner.notice_s()
-
-    def __getattr__(self, name: str) -> Any:
-        # What only one kind of commander has (the ArduPilot commander's ``vehicle``, ...).
-        return getattr(self.inner, name)

@@ -47,6 +47,7 @@ from zenomission.perception.patch import (
 from zenomission.perception.position import CurrentEstimate, PositionFilter
 from zenomission.planning.command import Commander
 from zenomission.planning.guard import Guard
+from zenomission.planning.launch import LaunchOffset, Shifted
 from zenomission.route import Router, into, out_or_outward
 
 #: The online explorations (``--explore``): a lawnmower over the area, lines 2 r apart
@@ -102,6 +103,10 @@ HOLD_INSIDE_NAV_FRACTION = 0.5
 #: distance (routes round patches and along the clearance), plus RETURN_RESERVE_S (s).
 RETURN_DETOUR = 1.4
 RETURN_RESERVE_S = 30.0
+#: Within RETURN_ROUTED_FROM x that of the budget's end, the way home is routed every
+#: RETURN_ROUTE_EVERY_S (s), and reckoned by the longer of the two.
+RETURN_ROUTED_FROM = 4.0
+RETURN_ROUTE_EVERY_S = 30.0
 #: ... at the cruise speed less the current, and never less than this fraction of it.
 RETURN_SLOWEST_FRACTION = 0.25
 #: Exploration patterns are flown by the stub's model before they are sent: an excursion
@@ -248,6 +253,9 @@ class Planner:
         )
         #: Why the mission was cut short (the budget), None while it was not.
         self.cut_short: str | None = None
+        #: The way home as last routed near the budget's end (s), and when to route it again.
+        self._routed_home_s = 0.0
+        self._route_due_t = 0.0
         rec = params.area.to_local(params.recovery_ll_deg)
         self._recovery_local = (float(rec[0]), float(rec[1]))
         #: How much more than the clearance (m) the patterns had to keep from the border for
@@ -258,9 +266,15 @@ class Planner:
         self.model = vehicle_model(params)
         self.fast = FastFrame(params.area.frame)
         self.tracker = tracker
+        #: The navigation's offset at a launch at the recovery point, taken off every
+        #: position and added back to every waypoint (see planning/launch.py).
+        self.launch = LaunchOffset(
+            self.fast.ll2ned(*params.launch_ll_deg),
+            params.nav_uncertainty_m if params.correct_launch_offset else 0.0,
+        )
         #: Every list goes through the guard: no waypoint outside the work area.
-        self.commander: Commander = Guard(
-            commander,
+        self.guard = Guard(
+            Shifted(commander, self.launch, self.fast),
             params.area,
             lambda text: log(self.t_s, text),
             state=self._vehicle_state,
@@ -268,6 +282,7 @@ class Planner:
             nav_m=HOLD_INSIDE_NAV_FRACTION * params.nav_uncertainty_m,
             unknown_current_mps=self._unknown_current_mps,
         )
+        self.commander: Commander = self.guard
         self._log = log
         self.silence_s = silence_s
         self.maps = Maps(params.area, params.radius_m)
@@ -344,6 +359,12 @@ class Planner:
     def event(self, text: str) -> None:
         """Log an event at the current time."""
         self._log(self.t_s, text)
+
+    @property
+    def nav_residual_m(self) -> float:
+        """How wrong (m) the position may still be: ``nav_uncertainty_m`` less the offset
+        measured at the launch (see planning/launch.py)."""
+        return max(0.0, self.params.nav_uncertainty_m - self.launch.m)
 
     @property
     def speed_mps(self) -> float:
@@ -628,7 +649,14 @@ class Planner:
             self.silent = False
         self.nav = nav
         n, e = nav.ned_m if nav.ned_m is not None else self.fast.ll2ned(nav.lat_deg, nav.lon_deg)
-        # White noise on the fixes is filtered out (nothing here can see a bias).
+        if self.launch.measuring:
+            note = self.launch.add_fix(nav.t_s, n, e)
+            if note:
+                self.event(note)
+                self.guard.nav_m = HOLD_INSIDE_NAV_FRACTION * self.nav_residual_m
+                self.position_filter = PositionFilter()
+        n, e = self.launch.correct(n, e)
+        # White noise on the fixes is filtered out (a bias only at a launch, see above).
         n, e = self.position_filter.update(nav.t_s, n, e)
         self.pos_local = self.fast.ned2local(n, e)
         if (
@@ -736,6 +764,8 @@ class Planner:
             self.event(f"link silence: no navigation for {self.silence_s:g} s, holding the plan")
         if self.silent or self.nav is None or self.phase == "done" or not self.deciding:
             return
+        if self.launch.measuring:
+            return  # standing at the launch: nothing is sent until the offset is measured
         if not self.exploration and self.replay:
             self.exploration = self.replay
             self.commander.replace(self.exploration)
@@ -823,10 +853,22 @@ class Planner:
         """Head home when the time left is what the way home takes (see RETURN_DETOUR)."""
         if self.budget_s is None or self.cut_short is not None or self.phase in ("return", "done"):
             return
+        homeward = self._homeward_mps()
         home_s = (
-            RETURN_DETOUR * math.dist(self.pos_local, self._recovery_local) / self._homeward_mps()
+            RETURN_DETOUR * math.dist(self.pos_local, self._recovery_local) / homeward
             + RETURN_RESERVE_S
         )
+        if self.t_s + RETURN_ROUTED_FROM * home_s < self.budget_s:
+            return
+        # Near the budget the way home is routed (round the patches, along the clearance),
+        # every RETURN_ROUTE_EVERY_S: a route 1.45 x the straight line (the bench's reach
+        # nav_1 at 0.3 m/s) left the vehicle short of home at --max-time.
+        if self.t_s >= self._route_due_t:
+            self._route_due_t = self.t_s + RETURN_ROUTE_EVERY_S
+            way = np.asarray([self.pos_local, *self.home_points(quiet=True)], dtype=float)
+            length = float(np.hypot(*np.diff(way, axis=0).T).sum())
+            self._routed_home_s = length / homeward + RETURN_RESERVE_S + RETURN_ROUTE_EVERY_S
+        home_s = max(home_s, self._routed_home_s)
         if self.t_s + home_s < self.budget_s:
             return
         self.cut_short = (
@@ -1359,10 +1401,17 @@ class Planner:
     # --- going home -----------------------------------------------------------------------
     def go_home(self) -> None:
         """Return to the recovery point: the report's way or a safe path (tracker's choice)."""
-        pts = self.safe_return() if self.tracker.return_mode == "safe" else self.perimeter_return()
+        pts = self.home_points()
         self.set_phase("return")
         self.flying = None
         self.commander.replace(self.arriving(self.densify([self.pos_local, *pts])[1:]))
+
+    def home_points(self, quiet: bool = False) -> list[tuple[float, float]]:
+        """The way home from here (Local points, m): the report's or the safe one (the
+        tracker's choice; ``quiet``: nothing logged)."""
+        if self.tracker.return_mode == "safe":
+            return self.safe_return(quiet)
+        return self.perimeter_return()
 
     def arriving(self, points_local_m: Sequence[tuple[float, float]]) -> tuple[Waypoint, ...]:
         """Waypoints home (Local points, m, the last the recovery point) whose last stretch is
@@ -1420,9 +1469,10 @@ class Planner:
             pts.append((float(rec[0]), float(rec[1])))
         return pts
 
-    def safe_return(self) -> list[tuple[float, float]]:
+    def safe_return(self, quiet: bool = False) -> list[tuple[float, float]]:
         """Shortest path to the recovery point that keeps RETURN_MARGIN_M from every cell the
-        map holds at or above soglia, inside the area shrunk by border_clearance."""
+        map holds at or above soglia, inside the area shrunk by border_clearance (``quiet``:
+        nothing logged, for the time budget's reckoning)."""
         rec = self.area.to_local(self.params.recovery_ll_deg)
         # As the time budget reckons it: against the current, a slow way home.
         on_the_way_s = RETURN_DETOUR * math.dist(self.pos_local, rec) / self._homeward_mps()
@@ -1443,13 +1493,14 @@ class Planner:
             here, first = self._route_start(clear, obstacle)
             path = Router(free, obstacle, margin).route(here, into(free, rec))
             if path is not None:
-                if margin < RETURN_MARGIN_M:
+                if margin < RETURN_MARGIN_M and not quiet:
                     self.event(
                         f"return keeps only {margin:g} m from the patch ({clear:g} m from the border): no wider way"
                     )
                 break
         if path is None:
-            self.event("no return path keeps clear of the patch: going straight")
+            if not quiet:
+                self.event("no return path keeps clear of the patch: going straight")
             here, first = self._route_start(clearance, obstacle)
             path = [here, into(self.area.inner(clearance), rec)]
         pts = first + [(float(p[0]), float(p[1])) for p in path[1:]]
@@ -1458,9 +1509,10 @@ class Planner:
         # A vehicle steering by a wrong position holds where it believes the point is: half
         # the navigation uncertainty further in keeps it inside but for the worst errors.
         # The margin of the cruise speed's corners is not: the last stretch is flown slowly.
-        nav_m = HOLD_INSIDE_NAV_FRACTION * self.params.nav_uncertainty_m
+        nav_m = HOLD_INSIDE_NAV_FRACTION * self.nav_residual_m
         base = self.params.clearance_m
-        inside = min(base, max(HOLD_INSIDE_M, HOLD_INSIDE_FRACTION * base, nav_m))
+        wide = HOLD_INSIDE_FRACTION * self.params.border_clearance_m
+        inside = min(base, max(HOLD_INSIDE_M, wide, nav_m))
         hold = into(self.area.inner(inside), np.asarray(rec, dtype=float))
         hold_pt = (float(hold[0]), float(hold[1]))
         if math.dist(pts[-1], hold_pt) > 0.01:

@@ -33,7 +33,7 @@ class StubClock:
 
     def __init__(self, params: Params, scenario: Scenario) -> None:
         self.fast = FastFrame(params.area.frame)
-        self.home_ll_deg = scenario.start_ll_deg or params.recovery_ll_deg
+        self.home_ll_deg = scenario.start_ll_deg or params.launch_ll_deg
         n0, e0 = self.fast.ll2ned(*self.home_ll_deg)
         self.vehicle = Vehicle(self.fast.ll2ned, n0, e0, model=vehicle_model(params))
         self.vehicle.current_ne_mps = scenario.current_ne_mps

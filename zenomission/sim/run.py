@@ -74,7 +74,7 @@ def simulate(
     run_seed = scenario.seed if seed is None else seed
     rng = np.random.default_rng(run_seed)
     fast = FastFrame(params.area.frame)
-    start_ll = replay.home_ll_deg if replay else (scenario.start_ll_deg or params.recovery_ll_deg)
+    start_ll = replay.home_ll_deg if replay else (scenario.start_ll_deg or params.launch_ll_deg)
     n0, e0 = fast.ll2ned(*start_ll)
     yaw0 = 0.0
     if replay:  # at rest facing the first waypoint, as the estimate assumes

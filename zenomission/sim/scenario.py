@@ -519,13 +519,43 @@ def nav_error_claim_m(scenario: Scenario, horizon_s: float) -> float:
     )
 
 
+#: A scenario's launch this close (m) to the parameter file's ``launch`` agrees with it.
+LAUNCH_AGREE_M = 0.5
+
+
+def _launch_distance_m(start_ll_deg: tuple[float, float], params: Any) -> float:
+    """Metres from ``start_ll_deg`` (lat, lon deg) to the parameter file's launch point."""
+    a0, b0 = params.area.to_local(start_ll_deg)
+    a1, b1 = params.area.to_local(params.launch_ll_deg)
+    return math.hypot(float(a0) - float(a1), float(b0) - float(b1))
+
+
 def world_warnings(scenario: Scenario, params: Any, horizon_s: float) -> list[Problem]:
     """Warnings on the parameter file (a :class:`~zenomission.params.Params`) where the
     scenario's world is worse than the planner is told: a navigation error (over
     ``horizon_s`` s) larger than ``nav_uncertainty_m`` (the vehicle may leave the area), a
     current stronger than ``max_current``, a sensor lag other than ``sensor_lag_s``
-    (readings placed where the vehicle was not)."""
+    (readings placed where the vehicle was not), a launch elsewhere than ``launch`` (an
+    offset measured there would be the distance, not the navigation's)."""
     out: list[Problem] = []
+    if scenario.start_ll_deg is not None and params.nav_uncertainty_m > 0:
+        away = _launch_distance_m(scenario.start_ll_deg, params)
+        if params.correct_launch_offset and away > LAUNCH_AGREE_M:
+            lat, lon = scenario.start_ll_deg
+            out.append(
+                Problem(
+                    params.source,
+                    0,
+                    "launch",
+                    f"{scenario.source} launches the vehicle {away:.1f} m from the launch "
+                    "point: the navigation offset measured there would be wrong by that much"
+                    if away <= params.nav_uncertainty_m
+                    else f"{scenario.source} launches the vehicle {away:.1f} m from the "
+                    "launch point: no navigation offset will be measured",
+                    f"launch: [{lat:.9f}, {lon:.9f}]",
+                    severity="warning",
+                )
+            )
     claim = nav_error_claim_m(scenario, horizon_s)
     if claim > params.nav_uncertainty_m + 1e-9:
         out.append(
