@@ -37,7 +37,7 @@ recovery: [43.706144064520120, 10.476042510093047]   # where the vehicle comes h
 border_clearance: 1.0        # distance kept from the work-area border by generated waypoints [m]
 nav_uncertainty_m: 0.0       # how wrong the vehicle's position may be [m]; kept from the border on top of border_clearance
 # launch: [43.70600, 10.47500]  # optional: where the vehicle is put in the water (surveyed), lat/lon; default the recovery point
-correct_launch_offset: true  # with nav_uncertainty_m > 0: the navigation's offset at the launch point (5 s standing there) is taken off every position
+correct_launch_offset: true  # with nav_uncertainty_m > 0: the navigation's offset at the launch point (its first 50 fixes, standing there) is taken off every position
 max_current: 0.0             # the strongest water current expected [m/s]: allowed for near the border until it is measured
 turn_rate_deg_s: 20.0        # the vehicle's turn rate [deg/s] (Zeno 20; a BlueROV2 about 60; a small boat 30)
 accel_mps2: 0.25             # the vehicle's acceleration [m/s^2]

@@ -174,6 +174,44 @@ def test_a_simulators_truth_is_logged_and_sensed_where_the_gps_is_wrong(tmp_path
         assert abs(nn - n - 1.5) < 0.05 and abs(ne - e + 1.0) < 0.05
 
 
+def test_fly_measures_the_gps_offset_at_the_launch_and_flies_where_the_vehicle_is(
+    tmp_path: Path,
+) -> None:
+    """The same 1.8 m GPS offset, the operator telling the launch point and a 2.5 m
+    uncertainty: over MAVLink the planner measures the offset in the first 5 s, so the
+    vehicle comes home to the recovery point and the patch is mapped where it is."""
+    params = tmp_path / "small.yaml"
+    params.write_text(
+        (ROOT / SMALL).read_text() + "nav_uncertainty_m: 2.5\nlaunch: [43.70600, 10.47529]\n"
+    )
+    port = free_port()
+    biased = "tests/data/small/biased.yaml"
+    with sitl(port, speedup="20", params=str(params), scenario=biased):
+        proc = run_cli(
+            "fly",
+            str(params),
+            "--connect",
+            f"udpout:127.0.0.1:{port}",
+            "--log",
+            str(tmp_path / "fly.jsonl"),
+            "--summary",
+            str(tmp_path / "fly.json"),
+            "--scenario",
+            biased,
+            "--connect-timeout",
+            "20",
+            timeout_s=240,
+        )
+    assert proc.returncode == 0, proc.stderr
+    events = [r["event"] for r in read_log(tmp_path / "fly.jsonl") if "event" in r]
+    assert any(e.startswith("navigation offset at launch 1.8") for e in events), events[:8]
+    got = summary_of(tmp_path)
+    assert got["circumnavigation"]["completed"], got["circumnavigation"]
+    assert got["score"]["final_distance_to_recovery_m"] <= 2.0, got["score"]
+    assert got["score"]["max_outside_m"] <= 0.5, got["score"]
+    assert got["score"]["patches"][0]["iou"] >= 0.7, got["score"]["patches"]
+
+
 def test_mission_time_is_not_the_boot_clock_and_the_time_limit_sends_it_home(
     tmp_path: Path,
 ) -> None:

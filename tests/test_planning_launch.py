@@ -14,7 +14,7 @@ from zenomission.geo import FastFrame
 from zenomission.mission import Waypoint
 from zenomission.params import Params, load_params
 from zenomission.planning.command import CommandStats
-from zenomission.planning.launch import LAUNCH_FIX_S, LaunchOffset, Shifted
+from zenomission.planning.launch import LAUNCH_FIXES, LaunchOffset, Shifted
 from zenomission.planning.robust import RobustTracker
 from zenomission.sim.run import simulate
 from zenomission.sim.scenario import NavError, require_scenario
@@ -38,7 +38,7 @@ def test_the_offset_is_the_mean_of_the_fixes_over_the_launch_period() -> None:
         n, e = 10.0 + 1.5 + rng.normal(0, 0.3), 20.0 - 1.0 + rng.normal(0, 0.3)
         notes.append(offset.add_fix(0.1 * k, n, e))
         k += 1
-    assert k == round(LAUNCH_FIX_S / 0.1) + 1
+    assert k == LAUNCH_FIXES
     assert all(x is None for x in notes[:-1])
     assert notes[-1] is not None and "navigation offset at launch" in notes[-1]
     assert offset.ne_m == pytest.approx((1.5, -1.0), abs=0.1)
@@ -47,7 +47,7 @@ def test_the_offset_is_the_mean_of_the_fixes_over_the_launch_period() -> None:
 
 def test_an_offset_larger_than_the_uncertainty_is_not_a_launch_there() -> None:
     offset = LaunchOffset((0.0, 0.0), within_m=2.0)
-    notes = [offset.add_fix(0.1 * k, 3.0, 0.0) for k in range(51)]
+    notes = [offset.add_fix(0.1 * k, 3.0, 0.0) for k in range(50)]
     assert notes[-1] is not None and "no navigation offset measured" in notes[-1]
     assert not offset.measuring and offset.ne_m == (0.0, 0.0)
     assert offset.add_fix(10.0, 0.0, 0.0) is None
@@ -58,7 +58,7 @@ def test_an_offset_larger_than_the_uncertainty_is_not_a_launch_there() -> None:
 def test_a_vehicle_carried_off_by_the_water_is_measured_where_it_was_let_go() -> None:
     offset = LaunchOffset((0.0, 0.0), within_m=2.0)
     rng = np.random.default_rng(5)
-    for k in range(51):
+    for k in range(50):
         t = 0.1 * k
         offset.add_fix(t, 2.0 + 0.1 * t + rng.normal(0, 0.2), -0.07 * t + rng.normal(0, 0.2))
     assert offset.ne_m == pytest.approx((2.0, 0.0), abs=0.15)

@@ -3,8 +3,8 @@
 A vehicle put in the water at the launch point (``launch`` in the parameter file, surveyed;
 default the recovery point) reports, standing there, where its navigation believes it is.
 The difference from the launch point is the navigation's offset (a GPS bias; the lake
-trial's was 2 m). With ``nav_uncertainty_m`` > 0 the planner measures it over LAUNCH_FIX_S
-of fixes before it sends anything, and from then on takes it off every position it is
+trial's was 2 m). With ``nav_uncertainty_m`` > 0 the planner measures it over LAUNCH_FIXES
+fixes before it sends anything, and from then on takes it off every position it is
 told (:meth:`LaunchOffset.correct`) and adds it back to every waypoint it sends
 (:class:`Shifted`): it plans where the vehicle is, and the vehicle, which flies by its own
 navigation, flies there. A return to the launch fix makes this correction for the way
@@ -27,8 +27,9 @@ from zenomission.geo import FastFrame
 from zenomission.mission import Waypoint
 from zenomission.planning.command import Commander, Wrapped
 
-#: Seconds (s) of fixes, the vehicle standing at the launch, the offset is measured over.
-LAUNCH_FIX_S = 5.0
+#: Fixes, the vehicle standing at the launch, the offset is measured over (5 s at 10 Hz;
+#: counted, not timed: Zeno's stub holds its clock at 0 until the first command).
+LAUNCH_FIXES = 50
 #: An offset up to this multiple of ``nav_uncertainty_m``, plus this (m), is a launch at
 #: the launch point (an uncertainty told as the bias itself, rounded, must pass).
 WITHIN_SLACK = 1.1
@@ -37,7 +38,7 @@ WITHIN_SLACK_M = 0.1
 
 class LaunchOffset:
     """The offset (NED m) of the fixes a vehicle let go at the launch reports, from the
-    launch point (NED m): over LAUNCH_FIX_S, a straight line fitted to the fixes (the water
+    launch point (NED m): over LAUNCH_FIXES fixes, a straight line fitted to the fixes (the water
     may carry an idle vehicle), taken where it was let go. Zero until measured, and for good
     when it comes out further than ``within_m`` (m; 0: nothing is measured) allows."""
 
@@ -61,12 +62,11 @@ class LaunchOffset:
         if not self.measuring:
             return None
         self._fixes.append((t_s, n_m, e_m))
-        t0 = self._fixes[0][0]
-        if t_s - t0 < LAUNCH_FIX_S - 1e-6:
+        if len(self._fixes) < LAUNCH_FIXES:
             return None
         self.measuring = False
         fixes = np.asarray(self._fixes)
-        dt = fixes[:, 0] - t0
+        dt = fixes[:, 0] - fixes[0, 0]
         rn, re = self.launch_ned_m
         if np.ptp(dt) > 0:
             n0 = float(np.polyfit(dt, fixes[:, 1], 1)[1])

@@ -51,8 +51,10 @@ class StubClock:
             if scenario.nav.active
             else None
         )
-        #: The position the vehicle reports (NED m), updated at each navigation instant.
-        self.reported_ne_m = (n0, e0)
+        #: The position the vehicle reports (NED m), updated at each navigation instant;
+        #: before the first (a stub waiting at t = 0 for a command), the truth and the bias.
+        bn, be = scenario.nav.bias_ne_m if scenario.nav.active else (0.0, 0.0)
+        self.reported_ne_m = (n0 + bn, e0 + be)
         self.t_s = 0.0
         self._nav_k = 0
         self._sen_k = 0
