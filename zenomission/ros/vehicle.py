@@ -88,6 +88,7 @@ def serve(
     }
     wall0: float | None = None
     last_status = 0.0
+    last_waiting_nav = 0.0
     publish_status()
     log(f"sitl --ros: {topics.NAV_STATUS} and {topics.MISSION_STATUS} on {uri}")
     while not until() and not rospy.is_shutdown():
@@ -105,7 +106,10 @@ def serve(
                 log(f"t={world.t_s:.1f}s refused: {exc}")
         now = time.monotonic()
         if wall0 is None:
-            if now - last_status >= 1.0:  # waiting at t = 0: say where the vehicle is
+            # Waiting at t = 0: say where the vehicle is, as often as sitl's MAVLink stub
+            # (a planner measuring its launch offset counts these fixes).
+            if now - last_waiting_nav >= 1.0 / max(1.0, speedup):
+                last_waiting_nav = now
                 publish_nav()
         else:
             world.advance_to(
