@@ -32,12 +32,17 @@ from zenomission.record import read_log
 
 
 def fly(
-    port: int, tmp: Path, *extra: str, timeout_s: float = 240
+    port: int,
+    tmp: Path,
+    *extra: str,
+    timeout_s: float = 240,
+    params: str = SMALL,
+    scenario: str = SMALL_ROUND,
 ) -> subprocess.CompletedProcess[str]:
-    """``zenomission fly`` on the small area against the stub on ``port``."""
+    """``zenomission fly`` on the small area (or ``params``) against the stub on ``port``."""
     return run_cli(
         "fly",
-        SMALL,
+        params,
         "--connect",
         f"udpout:127.0.0.1:{port}",
         "--log",
@@ -45,7 +50,7 @@ def fly(
         "--summary",
         str(tmp / "fly.json"),
         "--scenario",
-        SMALL_ROUND,
+        scenario,
         "--connect-timeout",
         "20",
         *extra,
@@ -187,21 +192,7 @@ def test_fly_measures_the_gps_offset_at_the_launch_and_flies_where_the_vehicle_i
     port = free_port()
     biased = "tests/data/small/biased.yaml"
     with sitl(port, speedup="20", params=str(params), scenario=biased):
-        proc = run_cli(
-            "fly",
-            str(params),
-            "--connect",
-            f"udpout:127.0.0.1:{port}",
-            "--log",
-            str(tmp_path / "fly.jsonl"),
-            "--summary",
-            str(tmp_path / "fly.json"),
-            "--scenario",
-            biased,
-            "--connect-timeout",
-            "20",
-            timeout_s=240,
-        )
+        proc = fly(port, tmp_path, params=str(params), scenario=biased)
     assert proc.returncode == 0, proc.stderr
     events = [r["event"] for r in read_log(tmp_path / "fly.jsonl") if "event" in r]
     assert any(e.startswith("navigation offset at launch 1.8") for e in events), events[:8]
