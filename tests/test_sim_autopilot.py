@@ -89,10 +89,11 @@ def test_a_stretch_is_steered_without_stopping_and_targets_that_stop_stop_the_ve
     rig = Rig(LinkModel(1.0, 0.0, "mavlink"))
     rig.ap.replace(rig.waypoints([(0.0, 2.0 * k) for k in range(1, 30)]), steer=True)
     rig.run(20.0)
-    assert rig.ap.state() == "GUIDED"
-    assert rig.vehicle.speed == pytest.approx(0.5, abs=0.01)
-    # 1 s to set GUIDED, half a round trip, a quarter turn on the spot, then 0.5 m/s.
-    assert 6.5 < rig.vehicle.e < 10.0 and abs(rig.vehicle.n) < 0.5
+    assert rig.ap.state() == "GUIDED" and rig.vehicle.guided is not None
+    assert rig.vehicle.speed == pytest.approx(0.5, abs=0.03)
+    # 1 s to set GUIDED, half a round trip, then sideways (a vectored sub need not turn)
+    # at about 0.5 m/s.
+    assert 8.5 < rig.vehicle.e < 10.0 and abs(rig.vehicle.n) < 0.1
     rig.ap.replace(rig.waypoints([(5.0 * k, 0.0) for k in range(1, 21)]))
     # The last target left at 20 s and arrived half a round trip later: still followed.
     rig.run(21.0)
@@ -114,7 +115,8 @@ def test_a_mission_replaced_on_its_way_never_reaches_the_vehicle() -> None:
     rig.ap.replace(rig.waypoints([(0.0, 2.0 * k) for k in range(1, 40)]), steer=True)
     for until in np.arange(7.0, 30.0, 0.1):  # the mission would have arrived at 9.9 s
         rig.run(float(until))
-        assert len(rig.vehicle.mission) == 1, until  # a GUIDED target, never the mission
+        # A GUIDED target, never the mission.
+        assert rig.vehicle.guided is not None and not rig.vehicle.mission, until
     assert rig.ap.state() == "GUIDED"
     assert rig.vehicle.e > 5.0 and abs(rig.vehicle.n) < 0.5
 

@@ -9,6 +9,7 @@ import pytest
 
 from zenomission.mission import Waypoint
 from zenomission.sim.vehicle import (
+    GUIDED_ACCEL_FACTOR,
     STOP_RADIUS_M,
     TRANSITIONS,
     CommandRefused,
@@ -229,3 +230,36 @@ def test_paused_holds_and_resumes() -> None:
     index = v.index
     v.start()
     assert v.state is State.RUNNING and v.index == index
+
+
+def test_a_guided_sub_closes_on_its_moving_target_sideways_in_a_current() -> None:
+    """A GUIDED position and velocity (ArduSub's vectored frame): the vehicle, 1 m off the
+    target's line and facing away from where it goes, is drawn onto the line at
+    GUIDED_POS_P while it goes the target's way at its speed, across a current; turned
+    at no more than the guided acceleration limit."""
+    v = Vehicle(_flat, 0.0, -1.0, yaw_rad=math.pi)
+    v.current_ne_mps = (0.0, 0.1)
+    v.guide(0.0, 0.0, 0.5, 0.0, 2.0)
+    assert v.state is State.RUNNING and not v.mission
+    off, speeds, t = [], [], 0.0
+    gn, ge = v.ground_velocity_ne_mps()
+    steps = []
+    while t < 20.0:
+        v.advance(0.1)
+        t += 0.1
+        n, e = v.ground_velocity_ne_mps()
+        steps.append(math.hypot(n - gn, e - ge) / 0.1)
+        gn, ge = n, e
+        off.append(abs(v.e))
+        speeds.append(n)
+    a = GUIDED_ACCEL_FACTOR * v.model.max_accel_mps2
+    assert max(steps) <= a + 1e-9
+    assert off[-1] < 0.05 and abs(speeds[-1] - 0.5) < 0.02
+    assert abs(v.n - 0.5 * t) < 0.5  # with the target, not behind it
+    assert v.depth == pytest.approx(2.0)
+    # Told nothing more, it follows until halted (the autopilot's time-out), then stands.
+    v.halt()
+    assert v.guided is None
+    for _ in range(100):
+        v.advance(0.1)
+    assert v.speed == 0.0

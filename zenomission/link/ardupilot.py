@@ -42,7 +42,13 @@ from zenomission.link.mav import MISSION, Item, mavlink, mission_items
 from zenomission.mission import Mission, Waypoint
 from zenomission.params import Params
 from zenomission.planning.command import CommandStats
-from zenomission.planning.steering import ACCEPT_M, CARROT_S, LEAD_S, TARGET_PERIOD_S, point_ahead
+from zenomission.planning.steering import (
+    CARROT_S,
+    LEAD_S,
+    TARGET_PERIOD_S,
+    point_ahead,
+    stretch_done,
+)
 
 #: Target type masks: position and velocity (ignore acceleration, yaw, yaw rate), and
 #: velocity only (ignore position too).
@@ -472,8 +478,7 @@ class ArduPilotCommander:
         if here is None or stretch is None:
             return
         pos = np.asarray(self.fast.ll2ned(*here))
-        end = stretch[-1]
-        if float(np.hypot(*(end - pos))) <= ACCEPT_M:
+        if stretch_done(stretch, pos):
             self._steer_done = True
         if not force and self.t_s < self._next_target_t:
             return

@@ -747,7 +747,8 @@ class ArduPilotSitl(SitlVehicle):
         super().handle(msg)
 
     def _target(self, msg: Any) -> None:
-        """A GUIDED target: a position (flown to, then held), a position and a velocity, or a
+        """A GUIDED target: a position (flown to, then held), a position and a velocity
+        (followed as ArduSub's position controller does: :meth:`Vehicle.guide`), or a
         velocity alone (flown along, a point GUIDED_AHEAD_S ahead at a time); a moving
         target stops being followed GUIDED_TIMEOUT_S after the last one, as ArduPilot's."""
         if self.mode != "GUIDED" or not self.is_armed:
@@ -761,6 +762,10 @@ class ArduPilotSitl(SitlVehicle):
             n, e = self.fast.ll2ned(msg.lat_int / 1e7, msg.lon_int / 1e7)
         else:
             n, e = v.n, v.e
+        if use_pos and use_vel:  # followed as ArduSub's position controller does
+            v.guide(n, e, msg.vx, msg.vy, depth)
+            self._target_until = self.world.t_s + GUIDED_TIMEOUT_S
+            return
         speed = self.speed_mps
         if use_vel:
             speed = math.hypot(msg.vx, msg.vy) or speed

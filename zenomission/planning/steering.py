@@ -31,10 +31,25 @@ def point_ahead(
     a, b = stretch[:-1], stretch[1:]
     d = b - a
     seg = np.hypot(d[:, 0], d[:, 1])
+    # A leg of no length (a stretch that starts where the vehicle is, at its first point)
+    # has no direction: its target would hold a position controller where it stands.
+    keep = seg > 1e-9
+    if not keep.all():
+        if not keep.any():
+            return stretch[-1].astype(float), np.zeros(2)
+        a, d, seg = a[keep], d[keep], seg[keep]
     rel = pos - a
     u = np.clip((rel * d).sum(axis=1) / np.maximum(seg * seg, 1e-12), 0.0, 1.0)
+    # Past the end, the nearest point is on the last leg's line beyond it: a target held
+    # at the end would pull a position controller back to it for good.
+    u[-1] = max(0.0, float((rel[-1] * d[-1]).sum()) / max(float(seg[-1] ** 2), 1e-12))
     off = np.hypot(*(rel - u[:, None] * d).T)
     k = int(np.argmin(off))
+    # Nearest at a corner (the end of a leg, the vehicle overshot it): on along the next
+    # leg. Held at the corner with the leg's own direction, a position controller comes to
+    # rest beyond it, pulled back as much as it is sent on, for good.
+    while k + 1 < len(seg) and u[k] >= 1.0:
+        k += 1
     left = ahead_m + u[k] * seg[k]
     for j in range(k, len(seg)):
         unit = d[j] / max(seg[j], 1e-12)
@@ -45,3 +60,15 @@ def point_ahead(
     # next stretch arrives (the tracker replaces a stretch before its end).
     unit = d[-1] / max(seg[-1], 1e-12)
     return stretch[-1] + unit * left, unit
+
+
+def stretch_done(stretch: np.ndarray, pos: np.ndarray) -> bool:
+    """True when the vehicle at ``pos`` (NED m) has flown the stretch (k, 2; NED m): within
+    ACCEPT_M of its end, or past it along its last leg (beside the end by more than that,
+    it would otherwise go on along that line until the next stretch)."""
+    end = stretch[-1]
+    if float(np.hypot(*(end - pos))) <= ACCEPT_M:
+        return True
+    legs = np.diff(stretch, axis=0)
+    legs = legs[np.hypot(legs[:, 0], legs[:, 1]) > 1e-9]
+    return bool(len(legs)) and float(((pos - end) * legs[-1]).sum()) >= 0.0

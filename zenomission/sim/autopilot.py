@@ -19,8 +19,10 @@ round trip away, or is lost. The vehicle never stops between stretches: Zeno's m
 charges pause, delete, upload and start for every replacement; an autopilot in GUIDED
 takes the next target on the fly.
 
-What the vehicle does with a target is the ``sitl`` stub's ArduPilot (a velocity is flown
-as a point ``GUIDED_AHEAD_S`` of travel ahead); its waypoint navigation is the stub's
+What the vehicle does with a target is the ``sitl`` stub's ArduPilot: a sub follows the
+position and velocity as ArduSub's position controller does
+(:meth:`~zenomission.sim.vehicle.Vehicle.guide`), a boat flies a velocity as a point
+``GUIDED_AHEAD_S`` of travel ahead; its waypoint navigation is the stub's
 (:mod:`zenomission.sim.vehicle`: with ``waypoint_stop`` every AUTO leg ends at rest, as
 ArduSub's), steering its velocity over ground against the current (``holds_track``), as
 an autopilot's position controller does. There is no arming, mode refusal or pilot here: those are ``fly``'s to meet.
@@ -39,11 +41,11 @@ from zenomission.geo import FastFrame
 from zenomission.mission import Waypoint
 from zenomission.planning.command import CommandStats
 from zenomission.planning.steering import (
-    ACCEPT_M,
     CARROT_S,
     LEAD_S,
     TARGET_PERIOD_S,
     point_ahead,
+    stretch_done,
 )
 from zenomission.sim.link import LinkModel, mission_transfer_s
 from zenomission.sim.vehicle import Vehicle
@@ -200,6 +202,10 @@ class SimAutopilot:
                 wp, until = payload
                 v.steer([wp])
                 self._target_until = until
+            elif kind == "guide":
+                *target, until = payload
+                v.guide(*target)
+                self._target_until = until
             elif kind == "auto":
                 v.steer(list(payload), 0, steered=False)
                 self._target_until = None
@@ -276,7 +282,7 @@ class SimAutopilot:
         stretch = self._stretch
         assert stretch is not None
         pos = np.asarray(self.here(), dtype=float)
-        if float(np.hypot(*(stretch[-1] - pos))) <= ACCEPT_M:
+        if stretch_done(stretch, pos):
             self._steer_done = True
         if self.t_s < self._next_target_t:
             return
@@ -284,16 +290,20 @@ class SimAutopilot:
         if self._lost():
             return
         speed = self._speed
+        until = self.t_s + self.model.rtt_s / 2 + GUIDED_TIMEOUT_S
         if self.posvel:
-            target, tangent = point_ahead(stretch, pos, speed * LEAD_S)
-            aim = target + speed * tangent * GUIDED_AHEAD_S
-        else:
-            target, _ = point_ahead(stretch, pos, speed * CARROT_S)
-            towards = target - pos
-            unit = towards / max(float(np.hypot(*towards)), 1e-6)
-            # A velocity alone: flown from where the vehicle believes it is.
-            aim = pos + speed * unit * GUIDED_AHEAD_S
+            # Half a round trip on its way up, the target is as far on as the vehicle went
+            # meanwhile: ArduSub SITL was not slowed by its targets' age (see GUIDED_POS_P).
+            ahead = speed * (LEAD_S + self.model.rtt_s / 2)
+            target, tangent = point_ahead(stretch, pos, ahead)
+            vn, ve = speed * tangent
+            guide = (float(target[0]), float(target[1]), float(vn), float(ve), self._depth)
+            self._send(self.t_s, "guide", (*guide, until))
+            return
+        target, _ = point_ahead(stretch, pos, speed * CARROT_S)
+        towards = target - pos
+        unit = towards / max(float(np.hypot(*towards)), 1e-6)
+        # A velocity alone: flown from where the vehicle believes it is.
+        aim = pos + speed * unit * GUIDED_AHEAD_S
         lat, lon = self.fast.ned2ll(float(aim[0]), float(aim[1]))
-        depth = self._depth if self.posvel else 0.0
-        wp = Waypoint(lat, lon, depth, speed)
-        self._send(self.t_s, "target", (wp, self.t_s + self.model.rtt_s / 2 + GUIDED_TIMEOUT_S))
+        self._send(self.t_s, "target", (Waypoint(lat, lon, 0.0, speed), until))

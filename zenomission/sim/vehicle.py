@@ -25,7 +25,10 @@ plans every leg of a mission to end at rest) flies a mission as an autopilot tha
 its track over ground: heading so that its velocity over ground points at the waypoint,
 the current allowed for, and braking at ``max_accel_mps2`` to reach it, within
 ``STOP_RADIUS_M``, at rest; a steered list (an autopilot's GUIDED targets) is flown
-through as Zeno flies.
+through as Zeno flies. A GUIDED position-and-velocity target (:meth:`Vehicle.guide`, a
+vectored ArduSub) is followed as ArduSub's position controller does: the velocity over
+ground is the target's plus ``GUIDED_POS_P`` x the position error, turned at the
+acceleration limit in any direction (a vectored frame need not head where it goes).
 """
 
 from __future__ import annotations
@@ -73,6 +76,15 @@ _TWO_PI = 2 * math.pi
 #: A vehicle that stops at its waypoints reaches one within this (m), at this speed (m/s).
 STOP_RADIUS_M = 0.3
 CREEP_MPS = 0.05
+#: A GUIDED target's position error is closed at this rate (1/s), the vehicle going at
+#: most GUIDED_OVERSPEED x the target's speed. Measured, not ArduSub's PSC_POSXY_P (2.5,
+#: under its input shaping): targets 0.3 s and 1 s of travel ahead took ArduSub SITL round
+#: a patch at 0.64 and 0.83 m/s for 0.5 commanded (0.55 with none): 0.6 m/s per m ahead.
+GUIDED_POS_P = 0.6
+GUIDED_OVERSPEED = 2.0
+#: ... at this multiple of the vehicle's acceleration (ArduSub SITL turned at up to
+#: 0.43 m/s2 going round a patch in GUIDED, where its AUTO legs brake at 0.2).
+GUIDED_ACCEL_FACTOR = 2.0
 
 
 @dataclass(frozen=True)
@@ -131,6 +143,10 @@ class Vehicle:
         #: position controller does (ArduPilot in AUTO and GUIDED); Zeno heads through the
         #: water and is set by it.
         self.holds_track = False
+        #: A GUIDED position-and-velocity target (ArduSub's vectored frame): where the
+        #: target is (NED m, as the vehicle's navigation has it; it moves on with the
+        #: velocity), its velocity (m/s north, east), the depth (m); None when not guided.
+        self.guided: list[float] | None = None
 
     # --- the mission manager ------------------------------------------------------
     def _go(self, command: str) -> None:
@@ -175,6 +191,7 @@ class Vehicle:
         COMPLETED)."""
         self.mission = [(*self.to_ned(w.lat_deg, w.lon_deg), w) for w in waypoints]
         self.index = index
+        self.guided = None
         self.stopping = self.model.stop_at_waypoints and not steered
         old, self.state = (
             self.state,
@@ -188,10 +205,57 @@ class Vehicle:
         """Stop flying (an autopilot's hold or manual mode): slow down and stand."""
         self.mission = []
         self.index = 0
+        self.guided = None
         old, self.state = self.state, State.COMPLETED
         self.state_name = self.state.value
         if self.on_state and old is not self.state:
             self.on_state(old, self.state)
+
+    def guide(self, n_m: float, e_m: float, vn_mps: float, ve_mps: float, depth_m: float) -> None:
+        """Follow a GUIDED position (NED m, in the vehicle's own navigation) moving at a
+        velocity (m/s north, east) at ``depth_m``, as ArduSub's position controller in its
+        vectored frame does (see :meth:`_guided_velocity`), until told otherwise (state
+        RUNNING)."""
+        self.mission = []
+        self.index = 0
+        self.stopping = False
+        self.guided = [n_m, e_m, vn_mps, ve_mps, depth_m]
+        old, self.state = self.state, State.RUNNING
+        self.state_name = self.state.value
+        if self.on_state and old is not self.state:
+            self.on_state(old, self.state)
+
+    def _guided_velocity(self, dt_s: float) -> tuple[float, float]:
+        """The velocity through the water (m/s north, east) after ``dt_s`` (s) of a vectored
+        vehicle following its GUIDED target: over ground, the target's velocity plus
+        GUIDED_POS_P x the position error (no more than a stop at the acceleration limit
+        would close: ArduPilot's square-root controller), at most GUIDED_OVERSPEED x the
+        target's speed; the velocity over ground turns towards that at the acceleration
+        limit, in any direction (it need not head where it goes), the current allowed for."""
+        g = self.guided
+        assert g is not None
+        g[0] += g[2] * dt_s
+        g[1] += g[3] * dt_s
+        dn, de = g[0] - self.nav_dn_m - self.n, g[1] - self.nav_de_m - self.e
+        d = math.hypot(dn, de)
+        a = GUIDED_ACCEL_FACTOR * self.model.max_accel_mps2
+        wn, we = g[2], g[3]
+        if d > 1e-9:
+            pull = min(GUIDED_POS_P * d, math.sqrt(2.0 * a * d))
+            wn += pull * dn / d
+            we += pull * de / d
+        cap = GUIDED_OVERSPEED * max(math.hypot(g[2], g[3]), CREEP_MPS)
+        size = math.hypot(wn, we)
+        if size > cap:
+            wn, we = wn * cap / size, we * cap / size
+        cn, ce = self.current_ne_mps
+        gn, ge = self.ground_velocity_ne_mps()
+        # The thrust allows for the current, so the velocity over ground is what is steered.
+        bn, be = wn - gn, we - ge
+        step = math.hypot(bn, be)
+        if step > a * dt_s:
+            bn, be = bn * a * dt_s / step, be * a * dt_s / step
+        return gn + bn - cn, ge + be - ce
 
     def ground_velocity_ne_mps(self) -> tuple[float, float]:
         """Velocity over ground (m/s north, east): through the water plus the current."""
@@ -238,11 +302,31 @@ class Vehicle:
         c = math.cos(err)
         return err, (math.hypot(wn, we) * c if c > 0 else 0.0)
 
+    def _advance_guided(self, dt_s: float) -> None:
+        """One step of :meth:`advance` following a GUIDED target (see :meth:`guide`)."""
+        g = self.guided
+        assert g is not None
+        vn, ve = self._guided_velocity(dt_s)
+        speed = math.hypot(vn, ve)
+        if speed > 1e-9:
+            self.yaw = math.atan2(ve, vn)  # the stub's yaw is its course through the water
+        self.speed = speed
+        cn, ce = self.current_ne_mps
+        self.n += (vn + cn) * dt_s
+        self.e += (ve + ce) * dt_s
+        dz = g[4] - self.depth
+        if dz:
+            step = self.model.vertical_speed_mps * dt_s
+            self.depth += step if dz > step else (-step if dz < -step else dz)
+
     def advance(self, dt_s: float) -> None:
         """Integrate the motion over ``dt_s`` seconds (call with small steps, <= 0.1 s)."""
         # Run for every step of every flight (the simulation's and the planner's model
         # flights): locals, no attribute looked up twice.
         m = self.model
+        if self.guided is not None:
+            self._advance_guided(dt_s)
+            return
         target_speed = 0.0
         turn = 0.0
         index = self.index
