@@ -266,8 +266,8 @@ class Planner:
         self.model = vehicle_model(params)
         self.fast = FastFrame(params.area.frame)
         self.tracker = tracker
-        #: The navigation's offset at a launch at the recovery point, taken off every
-        #: position and added back to every waypoint (see planning/launch.py).
+        #: The navigation's offset measured at the launch point, taken off every position
+        #: and added back to every waypoint (see planning/launch.py).
         self.launch = LaunchOffset(
             self.fast.ll2ned(*params.launch_ll_deg),
             params.nav_uncertainty_m if params.correct_launch_offset else 0.0,
@@ -861,8 +861,9 @@ class Planner:
         if self.t_s + RETURN_ROUTED_FROM * home_s < self.budget_s:
             return
         # Near the budget the way home is routed (round the patches, along the clearance),
-        # every RETURN_ROUTE_EVERY_S: a route 1.45 x the straight line (the bench's reach
-        # nav_1 at 0.3 m/s) left the vehicle short of home at --max-time.
+        # every RETURN_ROUTE_EVERY_S: round a patch spanning the bench's thin reach it was
+        # 4 x the straight line (nav_1 at 0.3 m/s), and the vehicle was still on its way
+        # at --max-time.
         if self.t_s >= self._route_due_t:
             self._route_due_t = self.t_s + RETURN_ROUTE_EVERY_S
             way = np.asarray([self.pos_local, *self.home_points(quiet=True)], dtype=float)
