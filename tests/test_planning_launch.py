@@ -117,8 +117,8 @@ def test_a_gps_offset_measured_at_the_launch_brings_the_vehicle_home_and_the_pat
     assert (
         plain_score["final_distance_to_recovery_m"] >= score["final_distance_to_recovery_m"] + 1.0
     )
-    best = max(p["iou"] for p in score["patches"])  # type: ignore[index]
-    plain_best = max(p["iou"] for p in plain_score["patches"])  # type: ignore[index]
+    best = max(p["iou"] for p in score["patches"])
+    plain_best = max(p["iou"] for p in plain_score["patches"])
     assert best >= plain_best + 0.05, (best, plain_best)
 
 
