@@ -55,15 +55,45 @@ def test_the_time_budget_reckons_the_way_home_against_the_current(
     assert doc["score"]["final_distance_to_recovery_m"] < 3.0, doc["score"]
 
 
-def test_the_time_budget_routes_the_way_home_round_a_patch_in_the_way(tmp_path: Path) -> None:
-    """The bench's reach nav_1 at 0.3 m/s: the patch gone round spans the thin reach, so
-    the way home from the far side runs round it, 4 x the straight line. Reckoned at 1.4 x
-    the straight line, the vehicle headed home 761 s before --max-time and was still on its
-    way when the time ran out. Near the budget's end the way home is now routed."""
-    doc = bench_summary(tmp_path, "nav", "reach", "nav_1", RobustTracker(), speed_mps=0.3)
-    assert doc["cut_short"].startswith("time budget"), doc["cut_short"]
-    # Home before the limit (3.65 m from the point: the navigation's walk, 0.02 m/s^0.5).
-    assert doc["finished"] and not doc["timed_out"]
+def test_near_the_budgets_end_the_way_home_is_routed_and_the_longer_counts(lake: Params) -> None:
+    """The bench's reach nav_1 at 0.3 m/s (at c27c096): the patch gone round spanned the
+    thin reach, so the way home from its far side ran round it, 4 x the straight line.
+    Reckoned at 1.4 x the straight line, the vehicle headed home 761 s before --max-time
+    and was still on its way when the time ran out. Within 4 x the crude reckoning of the
+    budget's end the way home is routed (every 30 s), and the longer reckoning counts."""
+    from zenomission.planning.planner import Planner
+
+    sent: list[object] = []
+
+    class Recorder:
+        def replace(self, waypoints: object, steer: bool = False) -> None:
+            sent.append(waypoints)
+
+    params = dataclasses.replace(lake, max_mission_s=1000.0)
+    planner = Planner(params, RobustTracker(), cast(Any, Recorder()), lambda t, s: None)
+    home = np.array(planner._recovery_local)
+    into_area = np.array(planner.area.polygon.centroid.coords[0]) - home
+    planner.pos_local = tuple(home + 30.0 * into_area / np.hypot(*into_area))
+    # Crude: 1.4 x 30 m at 0.5 m/s, plus 30 s: 114 s. Routed: 120 m out and 150 m back,
+    # 540 s, plus 30 s of reserve and 30 s until the next routing.
+    routed: list[tuple[float, bool]] = []
+
+    def the_long_way(quiet: bool = False) -> list[tuple[float, float]]:
+        routed.append((planner.t_s, quiet))
+        far = home + 150.0 * into_area / np.hypot(*into_area)
+        return [(float(far[0]), float(far[1])), (float(home[0]), float(home[1]))]
+
+    planner.home_points = the_long_way  # type: ignore[method-assign]
+    planner.t_s = 500.0  # 500 + 4 x 114 s is before the end: not routed
+    planner._check_budget()
+    assert not routed and planner.cut_short is None
+    planner.t_s = 560.0  # within 4 x of it: routed, 560 + 600 s is past it: home now
+    planner._check_budget()
+    assert planner.cut_short is not None, routed
+    assert "about 600 s from the recovery point" in planner.cut_short
+    # Routed quietly to reckon, then as the way home flown.
+    assert routed == [(560.0, True), (560.0, False)]
+    assert planner.phase == "return" and sent
 
 
 def test_every_bundled_scenario_loads() -> None:
