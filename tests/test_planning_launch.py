@@ -104,12 +104,14 @@ def test_a_gps_offset_measured_at_the_launch_brings_the_vehicle_home_and_the_pat
     doc, result = _biased_run(correct=True)
     events = [e for _, e in result.event_list]  # type: ignore[attr-defined]
     assert any(e.startswith("navigation offset at launch 1.8") for e in events), events[:5]
+    assert doc["launch_offset_ne_m"] == pytest.approx([1.5, -1.0], abs=0.1)
     assert doc["finished"]
     score = doc["score"]
     assert isinstance(score, dict)
     assert score["final_distance_to_recovery_m"] <= 2.0, score
     assert score["max_outside_m"] <= 0.5 and score["max_intrusion_m"] <= 1.0, score
     plain, _ = _biased_run(correct=False)
+    assert plain["launch_offset_ne_m"] is None
     plain_score = plain["score"]
     assert isinstance(plain_score, dict)
     # Without the correction the vehicle holds where it believes the point is: further off,

@@ -214,6 +214,11 @@ def command(
                 doc["patches"], sc["patches"] or [{}] * len(doc["patches"]), strict=True
             )
         ],
+        *(
+            [("navigation offset at launch", "north {:+.2f} m, east {:+.2f} m".format(*off))]
+            if (off := doc.get("launch_offset_ne_m"))
+            else []
+        ),
         ("time outside area", f"{sc['time_outside_area_s']:.0f} s"),
         ("end, from recovery", f"{sc.get('final_distance_to_recovery_m', float('nan')):.1f} m"),
     ]

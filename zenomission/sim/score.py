@@ -268,6 +268,8 @@ def summary(result: RunResult) -> dict[str, Any]:
         "events": len(result.event_list),
         "stopped": result.stopped,
         "cut_short": result.planner.cut_short if result.planner else None,
+        # The navigation's offset measured at the launch (m north, east), None if none was.
+        "launch_offset_ne_m": _launch_offset(result),
         "unexplored_fraction": (
             round(result.planner.unexplored_fraction(), 4) if result.planner else None
         ),
@@ -278,6 +280,14 @@ def summary(result: RunResult) -> dict[str, Any]:
     if result.planner is not None:
         doc["commands"] = command_figures(result)
     return doc
+
+
+def _launch_offset(result: RunResult) -> list[float] | None:
+    """The offset (m north, east) the planner took off every position, or None."""
+    launch = result.planner.launch if result.planner else None
+    if launch is None or launch.ne_m == (0.0, 0.0):
+        return None
+    return [round(launch.ne_m[0], 2), round(launch.ne_m[1], 2)]
 
 
 def exploration_figures(result: RunResult) -> dict[str, Any]:
