@@ -36,6 +36,12 @@ WITHIN_SLACK = 1.1
 WITHIN_SLACK_M = 0.1
 
 
+def at_launch(away_m: float, nav_uncertainty_m: float) -> bool:
+    """Whether fixes ``away_m`` (m) from the launch point are a vehicle at it whose
+    navigation is wrong by up to ``nav_uncertainty_m`` (m; WITHIN_SLACK, WITHIN_SLACK_M)."""
+    return away_m <= WITHIN_SLACK * nav_uncertainty_m + WITHIN_SLACK_M
+
+
 class LaunchOffset:
     """The offset (NED m) of the fixes a vehicle let go at the launch reports, from the
     launch point (NED m): over LAUNCH_FIXES fixes, a straight line fitted to the fixes (the water
@@ -74,7 +80,7 @@ class LaunchOffset:
         else:
             n0, e0 = float(fixes[:, 1].mean()), float(fixes[:, 2].mean())
         away = math.hypot(n0 - rn, e0 - re)
-        if away > WITHIN_SLACK * self.within_m + WITHIN_SLACK_M:
+        if not at_launch(away, self.within_m):
             return (
                 f"launched {away:.1f} m from the launch point (more than nav_uncertainty_m "
                 f"{self.within_m:g} m): no navigation offset measured"

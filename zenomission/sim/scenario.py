@@ -36,6 +36,7 @@ from typing import Any
 from shapely.geometry import Polygon
 
 from zenomission.errors import InputError
+from zenomission.planning.launch import at_launch
 from zenomission.schema import (
     Collector,
     LatLon,
@@ -549,7 +550,7 @@ def world_warnings(scenario: Scenario, params: Any, horizon_s: float) -> list[Pr
                     "launch",
                     f"{scenario.source} launches the vehicle {away:.1f} m from the launch "
                     "point: the navigation offset measured there would be wrong by that much"
-                    if away <= params.nav_uncertainty_m
+                    if at_launch(away, params.nav_uncertainty_m)
                     else f"{scenario.source} launches the vehicle {away:.1f} m from the "
                     "launch point: no navigation offset will be measured",
                     f"launch: [{lat:.9f}, {lon:.9f}]",

@@ -302,6 +302,12 @@ class Vehicle:
         c = math.cos(err)
         return err, (math.hypot(wn, we) * c if c > 0 else 0.0)
 
+    def _towards_depth(self, depth_m: float, dt_s: float) -> None:
+        """Depth (m) ``dt_s`` (s) closer to ``depth_m`` at the vertical speed."""
+        dz = depth_m - self.depth
+        step = self.model.vertical_speed_mps * dt_s
+        self.depth += step if dz > step else (-step if dz < -step else dz)
+
     def _advance_guided(self, dt_s: float) -> None:
         """One step of :meth:`advance` following a GUIDED target (see :meth:`guide`)."""
         g = self.guided
@@ -314,10 +320,7 @@ class Vehicle:
         cn, ce = self.current_ne_mps
         self.n += (vn + cn) * dt_s
         self.e += (ve + ce) * dt_s
-        dz = g[4] - self.depth
-        if dz:
-            step = self.model.vertical_speed_mps * dt_s
-            self.depth += step if dz > step else (-step if dz < -step else dz)
+        self._towards_depth(g[4], dt_s)
 
     def advance(self, dt_s: float) -> None:
         """Integrate the motion over ``dt_s`` seconds (call with small steps, <= 0.1 s)."""
@@ -350,10 +353,8 @@ class Vehicle:
             rmax = self._rmax
             turn = m.k_heading * err
             turn = rmax if turn > rmax else (-rmax if turn < -rmax else turn)
-            dz = wp.depth_m - self.depth
-            if dz:
-                step = m.vertical_speed_mps * dt_s
-                self.depth += step if dz > step else (-step if dz < -step else dz)
+            if wp.depth_m != self.depth:
+                self._towards_depth(wp.depth_m, dt_s)
         dv = target_speed - speed
         amax = m.max_accel_mps2 * dt_s
         speed += amax if dv > amax else (-amax if dv < -amax else dv)
