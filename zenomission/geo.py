@@ -182,6 +182,12 @@ def bearing_deg(a_ll_deg: tuple[float, float], b_ll_deg: tuple[float, float]) ->
     return float(az) % 360.0
 
 
+#: The central differences' step (m) of :meth:`FastFrame.ned2ll_flat`'s coefficients.
+FLAT_STEP_M = 100.0
+#: :meth:`FastFrame.ned2ll_flat` is within FLAT_ERROR_M (m) of pyproj within FLAT_RADIUS_M.
+FLAT_RADIUS_M = 2000.0
+FLAT_ERROR_M = 0.001
+
 #: Mean Earth radius (m), only used to put a surface point back on the ellipsoid in
 #: :meth:`FastFrame.ned2ll` (the sag below the tangent plane, d = r^2 / 2R).
 _MEAN_RADIUS_M = 6371008.8
@@ -222,6 +228,40 @@ class FastFrame:
             e_m, n_m, up, direction=TransformDirection.INVERSE
         )
         return lat, (lon + 180.0) % 360.0 - 180.0
+
+    @cached_property
+    def _flat(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Second-order Taylor coefficients of :meth:`ned2ll` at the origin, from pyproj
+        (central differences over FLAT_STEP_M): (lat0, d/dn, d/de, d2/dn2, d2/dnde,
+        d2/de2) for latitude and the same for longitude, deg and deg per metre powers."""
+        h = FLAT_STEP_M
+        out = []
+        grid = {(i, j): self.ned2ll(i * h, j * h) for i in (-1, 0, 1) for j in (-1, 0, 1)}
+        for k in (0, 1):
+            f = {key: ll[k] for key, ll in grid.items()}
+            out.append(
+                (
+                    f[0, 0],
+                    (f[1, 0] - f[-1, 0]) / (2 * h),
+                    (f[0, 1] - f[0, -1]) / (2 * h),
+                    (f[1, 0] - 2 * f[0, 0] + f[-1, 0]) / (2 * h * h),
+                    (f[1, 1] - f[1, -1] - f[-1, 1] + f[-1, -1]) / (4 * h * h),
+                    (f[0, 1] - 2 * f[0, 0] + f[0, -1]) / (2 * h * h),
+                )
+            )
+        return out[0], out[1]
+
+    def ned2ll_flat(self, n_m: float, e_m: float) -> tuple[float, float]:
+        """NED north, east (m) -> lat, lon (deg): :meth:`ned2ll` as a quadratic in (n, e)
+        fitted at the origin, for the simulation's inner loop (pure floats, no pyproj call).
+
+        Off pyproj by at most FLAT_ERROR_M (m) within FLAT_RADIUS_M of the origin (the
+        third-order terms, about r^3 / R^2: 0.03 mm at 1 km; tested)."""
+        nn, ne, ee = n_m * n_m, n_m * e_m, e_m * e_m
+        (a0, a1, a2, a3, a4, a5), (b0, b1, b2, b3, b4, b5) = self._flat
+        lat = a0 + a1 * n_m + a2 * e_m + a3 * nn + a4 * ne + a5 * ee
+        lon = b0 + b1 * n_m + b2 * e_m + b3 * nn + b4 * ne + b5 * ee
+        return lat, lon
 
     def ned2local(self, n_m: float, e_m: float) -> tuple[float, float]:
         """NED (m) -> Local (m), floats."""

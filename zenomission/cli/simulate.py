@@ -81,6 +81,14 @@ def check_outputs(paths: list[str | None], force: bool) -> None:
     default=None,
     help="Fly this plan file (from its home) instead of exploring: no detection.",
 )
+@click.option(
+    "--stepping",
+    type=click.Choice(["block", "step"]),
+    default="block",
+    show_default=True,
+    help="block: the planner's quiet ways where nothing can happen (fast); step: every "
+    "check of the planner on every step, the reference. Both give the same log, byte for byte.",
+)
 @force_option
 def command(
     params_file: str,
@@ -96,6 +104,7 @@ def command(
     autopilot: str,
     frame: str,
     mission_file: str | None,
+    stepping: str,
     force: bool,
 ) -> None:
     """Run a whole mission in closed loop: explore, detect, go round, return.
@@ -152,6 +161,7 @@ def command(
                 writer=writer,
                 autopilot=autopilot,
                 frame=frame,
+                stepping=stepping,
             )
     except BaseException:
         writer.abandon()

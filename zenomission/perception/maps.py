@@ -64,58 +64,118 @@ class Maps:
         centre_b = (np.arange(self.cols) + 0.5) * self.cell_b
         aa, bb = np.meshgrid(centre_a, centre_b, indexing="ij")
         self.inside = shapely.contains_xy(area.polygon, aa, bb)
-        self.flag = np.where(self.inside, 0, -1).astype(np.int8)
-        self.weight = np.zeros((self.rows, self.cols))
-        self.wsum = np.zeros((self.rows, self.cols))
-        self.visited = np.zeros((self.rows, self.cols), dtype=bool)
+        self._flag = np.where(self.inside, 0, -1).astype(np.int8)
+        self._weight = np.zeros((self.rows, self.cols))
+        self._wsum = np.zeros((self.rows, self.cols))
+        self._visited = np.zeros((self.rows, self.cols), dtype=bool)
         self.readings = 0
-        self._queue: list[tuple[int, FloatArray, float]] = []
-        self._offsets: dict[tuple[int, ...], np.ndarray] = {}
+        #: Readings not yet taken in: (a m, b m, c percent), in time order.
+        self._pending: list[tuple[float, float, float]] = []
+        #: How many of them have marked their cell visited already.
+        self._marked = 0
+        ka = math.ceil(self.radius_m / self.cell_a) + 1
+        kb = math.ceil(self.radius_m / self.cell_b) + 1
+        #: Every stencil's shape (rows, columns): the same for any reading.
+        self._shape = (2 * ka + 1, 2 * kb + 1)
+        #: A stencil's flat cell indices relative to its first cell.
+        self._offsets = (
+            np.arange(self._shape[0])[:, None] * self.cols + np.arange(self._shape[1])[None, :]
+        ).ravel()
 
     def update(self, a_m: float, b_m: float, c_pct: float) -> None:
         """Add one reading ``c_pct`` (percent) taken at Local (a, b) metres.
 
-        Readings whose stencil lies wholly inside the grid are queued and applied in one
-        vectorised step when a map is next read (:meth:`flush`); the result is the same.
+        Readings are taken in all at once, vectorised over the block of readings since
+        the last time a map was read (:meth:`flush`): the same maps, to the bit, as one by
+        one (each cell's sums are added in the same order).
         """
         self.readings += 1
-        i, j = math.floor(a_m / self.cell_a), math.floor(b_m / self.cell_b)
-        fa = round((a_m - i * self.cell_a) / STENCIL_STEP_M)
-        fb = round((b_m - j * self.cell_b) / STENCIL_STEP_M)
-        oi, oj, w = _stencil(fa, fb, self.cell_a, self.cell_b, self.radius_m)
-        i0, j0 = i + oi, j + oj
-        i1, j1 = i0 + w.shape[0], j0 + w.shape[1]
-        if i0 >= 0 and j0 >= 0 and i1 <= self.rows and j1 <= self.cols:
-            self._queue.append((i0 * self.cols + j0, w, c_pct))
-        else:
-            ci0, cj0 = max(0, i0), max(0, j0)
-            ci1, cj1 = min(self.rows, i1), min(self.cols, j1)
-            if ci0 < ci1 and cj0 < cj1:
-                ws = w[ci0 - i0 : ci1 - i0, cj0 - j0 : cj1 - j0]
-                self.weight[ci0:ci1, cj0:cj1] += ws
-                self.wsum[ci0:ci1, cj0:cj1] += ws * c_pct
-        if 0 <= i < self.rows and 0 <= j < self.cols:
-            self.visited[i, j] = True
-            if self.flag[i, j] == 0:
-                self.flag[i, j] = 100
+        self._pending.append((a_m, b_m, c_pct))
+
+    @property
+    def weight(self) -> FloatArray:
+        """Accumulated stencil weight per cell (W of the module docstring)."""
+        self.flush()
+        return self._weight
+
+    @property
+    def wsum(self) -> FloatArray:
+        """Accumulated weight x reading per cell (S, percent)."""
+        self.flush()
+        return self._wsum
+
+    @property
+    def visited(self) -> np.ndarray:
+        """True per cell that has been the vehicle's own cell at some reading."""
+        self._mark()
+        return self._visited
+
+    @property
+    def flag(self) -> np.ndarray:
+        """100 visited, 0 not yet, -1 outside the work area (int8 per cell)."""
+        self._mark()
+        return self._flag
+
+    def _cells(self, block: FloatArray) -> tuple[np.ndarray, np.ndarray]:
+        """Each reading's cell (row i, column j; any integers) for rows of (a, b, c)."""
+        return np.floor(block[:, 0] / self.cell_a), np.floor(block[:, 1] / self.cell_b)
+
+    def _mark(self) -> None:
+        """Mark the cells of the pending readings visited (and flag them 100 where 0)."""
+        if self._marked == len(self._pending):
+            return
+        block = np.array(self._pending[self._marked :], dtype=float).reshape(-1, 3)
+        self._marked = len(self._pending)
+        i, j = self._cells(block)
+        ok = (i >= 0) & (i < self.rows) & (j >= 0) & (j < self.cols)
+        i, j = i[ok].astype(np.intp), j[ok].astype(np.intp)
+        self._visited[i, j] = True
+        flag = self._flag
+        cells = flag[i, j]
+        flag[i[cells == 0], j[cells == 0]] = 100
 
     def flush(self) -> None:
-        """Apply the queued readings (cost proportional to their number, not to the grid)."""
-        if not self._queue:
+        """Take the pending readings in (cost proportional to their number, not to the grid).
+
+        Readings whose stencil crosses the grid's edge are added first, one by one, then
+        the others in one ``np.add.at``: the order in which each cell received them before
+        the update was vectorised (the edge ones at once, the others at the next read)."""
+        if not self._pending:
             return
-        shape = self._queue[0][1].shape
-        offsets = self._offsets.get(shape)
-        if offsets is None:
-            offsets = (
-                np.arange(shape[0])[:, None] * self.cols + np.arange(shape[1])[None, :]
-            ).ravel()
-            self._offsets[shape] = offsets
-        idx = (np.array([q[0] for q in self._queue])[:, None] + offsets).ravel()
-        w = np.concatenate([st.ravel() for _, st, _ in self._queue])
-        c = np.repeat([q[2] for q in self._queue], offsets.size)
-        np.add.at(self.weight.reshape(-1), idx, w)
-        np.add.at(self.wsum.reshape(-1), idx, w * c)
-        self._queue.clear()
+        self._mark()
+        block = np.array(self._pending, dtype=float).reshape(-1, 3)
+        self._pending.clear()
+        self._marked = 0
+        i, j = self._cells(block)
+        # round() as Python's: half to even, as np.rint.
+        fa = np.rint((block[:, 0] - i * self.cell_a) / STENCIL_STEP_M).astype(np.int64)
+        fb = np.rint((block[:, 1] - j * self.cell_b) / STENCIL_STEP_M).astype(np.int64)
+        _, first, inverse = np.unique(fa * (1 << 20) + fb, return_index=True, return_inverse=True)
+        stencils = [
+            _stencil(int(fa[k]), int(fb[k]), self.cell_a, self.cell_b, self.radius_m) for k in first
+        ]
+        oi, oj = stencils[0][0], stencils[0][1]
+        h, w_cols = self._shape
+        i0 = i.astype(np.int64) + oi
+        j0 = j.astype(np.int64) + oj
+        inner = (i0 >= 0) & (j0 >= 0) & (i0 + h <= self.rows) & (j0 + w_cols <= self.cols)
+        for k in np.flatnonzero(~inner):
+            st = stencils[inverse[k]][2]
+            a0, b0 = int(i0[k]), int(j0[k])
+            ci0, cj0 = max(0, a0), max(0, b0)
+            ci1, cj1 = min(self.rows, a0 + h), min(self.cols, b0 + w_cols)
+            if ci0 < ci1 and cj0 < cj1:
+                ws = st[ci0 - a0 : ci1 - a0, cj0 - b0 : cj1 - b0]
+                self._weight[ci0:ci1, cj0:cj1] += ws
+                self._wsum[ci0:ci1, cj0:cj1] += ws * block[k, 2]
+        if not inner.any():
+            return
+        stack = np.stack([st for _, _, st in stencils]).reshape(len(stencils), -1)
+        w = stack[inverse[inner]].ravel()
+        idx = ((i0[inner] * self.cols + j0[inner])[:, None] + self._offsets).ravel()
+        c = np.repeat(block[inner, 2], self._offsets.size)
+        np.add.at(self._weight.reshape(-1), idx, w)
+        np.add.at(self._wsum.reshape(-1), idx, w * c)
 
     def load_grids(
         self,
@@ -129,23 +189,24 @@ class Maps:
         The accumulated weight is recovered from the reliability by inverting its rule (so
         that readings added afterwards weigh in as they would have), 1 where it is not given.
         """
-        self._queue.clear()
+        self._pending.clear()
+        self._marked = 0
         measured = virtual >= 0
         if reliable is None:
             weight = np.where(measured, 1.0, 0.0)
         else:
             rel = np.clip(reliable, 0.0, 99.9) / 100.0
             weight = np.where(measured, -RELIABILITY_WEIGHT * np.log1p(-rel), 0.0)
-        self.weight = weight
-        self.wsum = np.where(measured, virtual, 0.0) * weight
+        self._weight = weight
+        self._wsum = np.where(measured, virtual, 0.0) * weight
         # Visited: flag 100; without a flag map, reliability 100 (the vehicle's own cells).
         if flag is not None:
-            self.visited = flag >= 100
+            self._visited = flag >= 100
         elif reliable is not None:
-            self.visited = measured & (reliable >= 100)
+            self._visited = measured & (reliable >= 100)
         else:
-            self.visited = np.zeros_like(self.visited)
-        self.flag = np.where(self.inside, np.where(self.visited, 100, 0), -1).astype(np.int8)
+            self._visited = np.zeros_like(self._visited)
+        self._flag = np.where(self.inside, np.where(self._visited, 100, 0), -1).astype(np.int8)
 
     def _virtual(self, w: FloatArray, s: FloatArray) -> FloatArray:
         out = np.full(w.shape, -1.0)
@@ -161,26 +222,26 @@ class Maps:
     def virtual(self) -> FloatArray:
         """Percent 0..100 per cell, -1 never measured."""
         self.flush()
-        return self._virtual(self.weight, self.wsum)
+        return self._virtual(self._weight, self._wsum)
 
     @property
     def covered(self) -> np.ndarray:
         """True per cell that some reading's stencil reached (weight > 0)."""
         self.flush()
-        return self.weight > 0
+        return self._weight > 0
 
     @property
     def reliable(self) -> FloatArray:
         """Reliability 0..100 per cell."""
         self.flush()
-        return self._reliable(self.weight, self.visited)
+        return self._reliable(self._weight, self._visited)
 
     def product_window(self, i0: int, i1: int, j0: int, j1: int) -> FloatArray:
         """virtual x reliable / 10000 (0..1) on rows i0..i1-1, columns j0..j1-1 only."""
         self.flush()
-        w = self.weight[i0:i1, j0:j1]
-        v = np.clip(self._virtual(w, self.wsum[i0:i1, j0:j1]), 0.0, None)
-        return v * self._reliable(w, self.visited[i0:i1, j0:j1]) / 10000.0
+        w = self._weight[i0:i1, j0:j1]
+        v = np.clip(self._virtual(w, self._wsum[i0:i1, j0:j1]), 0.0, None)
+        return v * self._reliable(w, self._visited[i0:i1, j0:j1]) / 10000.0
 
     def product(self) -> FloatArray:
         """virtual x reliable / 10000 (0..1) over the whole grid."""

@@ -135,6 +135,15 @@ class Wrapped:
         """Send what is due at vehicle time ``t_s`` (s)."""
         self.inner.step(t_s)
 
+    def idle_step(self, t_s: float) -> bool:
+        """The inner commander's ``idle_step`` (a step when nothing can be due, see
+        :meth:`Sequencer.idle_step`); False for one that has none, or when this wrapper's
+        own :meth:`step` does more than pass the step on: :meth:`step` must run."""
+        idle = getattr(self.inner, "idle_step", None)
+        if idle is None or type(self).step is not Wrapped.step:
+            return False
+        return bool(idle(t_s))
+
     def replace_cost_s(self) -> float:
         """Vehicle seconds (s) a replacement is expected to take, measured."""
         return self.inner.replace_cost_s()

@@ -349,6 +349,8 @@ class Planner:
         #: False while a link catches up on messages older than the newest it holds: the
         #: maps and records take them in, but decisions wait for the newest position.
         self.deciding = True
+        #: Ticks taken the quiet way (see :meth:`quiet_tick`).
+        self.quiet_ticks = 0
 
     # --- helpers for trackers --------------------------------------------------------
     @property
@@ -501,11 +503,9 @@ class Planner:
             if self._unknown_cut_end is not None:
                 self._recut_while_current_unknown()
             return
-        if self.phase != "explore" or self.replay or not self.exploration or self.commander.busy:
+        if self._current_settled():
             return
         speed = math.hypot(*self.current.ne_mps)
-        if self.leg_step_m() is None or speed < 1.5 * self._legs_cut_for_mps:
-            return
         self._legs_cut_for_mps = speed
         cn, ce = self.current.ne_mps
         towards = math.degrees(math.atan2(ce, cn)) % 360
@@ -514,6 +514,17 @@ class Planner:
             f"re-sent with a waypoint every {self.leg_step_m():.1f} m"
         )
         self.resume_exploration()
+
+    def _current_settled(self) -> bool:
+        """True when :meth:`_check_current` has nothing to do: the current not yet trusted
+        (and no stretch cut for it to re-cut), or not exploring on a list, or the legs
+        already cut for it (or it too weak to cut them for)."""
+        if self.current.trust_s < CURRENT_TRUST_S:
+            return self._unknown_cut_end is None
+        if self.phase != "explore" or self.replay or not self.exploration or self.commander.busy:
+            return True
+        speed = math.hypot(*self.current.ne_mps)
+        return self.leg_step_m() is None or speed < 1.5 * self._legs_cut_for_mps
 
     def _mean_reading(self, window_s: float) -> float | None:
         """Mean of the readings (percent) of the last ``window_s`` seconds, None if none."""
@@ -718,11 +729,11 @@ class Planner:
             return
         if (
             self.phase == "explore"
+            and self.t_s >= self.next_inspection_t  # the cheapest test that is mostly false
             and not self.silent
             and not self.commander.busy
             and self.exploration
             and not self.replay
-            and self.t_s >= self.next_inspection_t
         ):
             self.next_inspection_t = self.t_s + self.inspect_period_s
             self._check_wary()
@@ -781,6 +792,30 @@ class Planner:
         if not self.commander.completed:
             return
         self._mission_completed()
+
+    def quiet_tick(self, t_s: float) -> bool:
+        """:meth:`tick` at ``t_s`` (s) when it can only let time pass: exploring on the list
+        the vehicle is flying, nothing due (the time budget far, the legs cut for the
+        current as they are, no answer from the vehicle to take in). True if it was so;
+        False, with nothing changed but the clock, when :meth:`tick` must run instead.
+
+        The simulation's loop takes this way first (see ``simulate(stepping=...)``): a
+        tick costs what its checks cost, on every step of a mission."""
+        self.t_s = max(self.t_s, t_s)
+        if (
+            self.phase != "explore"
+            or self.silent
+            or self.nav is None
+            or not self.deciding
+            or self.launch.measuring
+            or not self.exploration
+            or (self.last_nav_t is not None and t_s - self.last_nav_t > self.silence_s)
+        ):
+            return False
+        if self._budget_far() and self._current_settled() and self.guard.idle_step(t_s):
+            self.quiet_ticks += 1
+            return True
+        return False
 
     def _start_exploration(self) -> None:
         """Build the tracker's exploration pattern from where the vehicle is, kept inside
@@ -851,15 +886,11 @@ class Planner:
 
     def _check_budget(self) -> None:
         """Head home when the time left is what the way home takes (see RETURN_DETOUR)."""
-        if self.budget_s is None or self.cut_short is not None or self.phase in ("return", "done"):
+        if self._budget_far():
             return
+        assert self.budget_s is not None  # a budget that is not far is one that is set
         homeward = self._homeward_mps()
-        home_s = (
-            RETURN_DETOUR * math.dist(self.pos_local, self._recovery_local) / homeward
-            + RETURN_RESERVE_S
-        )
-        if self.t_s + RETURN_ROUTED_FROM * home_s < self.budget_s:
-            return
+        home_s = self._crude_home_s(homeward)
         # Near the budget the way home is routed (round the patches, along the clearance),
         # every RETURN_ROUTE_EVERY_S: round a patch spanning the bench's thin reach it was
         # 4 x the straight line (nav_1 at 0.3 m/s), and the vehicle was still on its way
@@ -880,6 +911,22 @@ class Planner:
         self.event(self.cut_short)
         self.outcome.notes.append(self.cut_short)
         self.go_home()
+
+    def _crude_home_s(self, homeward_mps: float) -> float:
+        """The way home (s) reckoned as RETURN_DETOUR x the straight line at ``homeward_mps``."""
+        return (
+            RETURN_DETOUR * math.dist(self.pos_local, self._recovery_local) / homeward_mps
+            + RETURN_RESERVE_S
+        )
+
+    def _budget_far(self) -> bool:
+        """True while the time budget cannot matter yet (see :meth:`_check_budget`): no
+        budget, already cut short or going home, or more than RETURN_ROUTED_FROM x the crude
+        way home left."""
+        if self.budget_s is None or self.cut_short is not None or self.phase in ("return", "done"):
+            return True
+        home_s = self._crude_home_s(self._homeward_mps())
+        return self.t_s + RETURN_ROUTED_FROM * home_s < self.budget_s
 
     def _homeward_mps(self) -> float:
         """The speed over ground (m/s) the way home is reckoned at: the cruise speed less the

@@ -133,6 +133,18 @@ class Sequencer:
                 return
             self._watch_state()
 
+    def idle_step(self, t_s: float) -> bool:
+        """:meth:`step` at ``t_s`` (s) when nothing can be due: no list on its way, nothing
+        standing, the vehicle heard RUNNING as before (no answer to take in). True if so,
+        and the step taken; False, with nothing changed, when :meth:`step` must run."""
+        if self.pending is not None or self._standing_since is not None:
+            return False
+        state = self.link.state()
+        if state != "RUNNING" or state != self._state_seen:
+            return False
+        self.t_s = max(self.t_s, t_s)
+        return True
+
     # --- inside ---------------------------------------------------------------------------------
     def _watch_state(self) -> None:
         state = self.link.state()

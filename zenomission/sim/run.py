@@ -39,6 +39,10 @@ from zenomission.sim.vehicle import State, Vehicle
 NAV_HZ = 10.0
 #: The vehicles ``simulate`` flies: Zeno's mission manager, or ArduPilot.
 AUTOPILOTS = ("zeno", "ardupilot")
+#: How the loop steps: ``block`` takes the planner's quiet paths where nothing can
+#: happen (see :meth:`Planner.quiet_tick`), ``step`` calls it in full on every step (the
+#: reference: both give the same log, byte for byte).
+STEPPINGS = ("block", "step")
 #: The vehicle is integrated in steps no longer than this (s).
 MAX_STEP_S = 0.1
 
@@ -60,6 +64,7 @@ def simulate(
     writer: LogWriter | None = None,
     autopilot: str = "zeno",
     frame: str = "sub",
+    stepping: str = "block",
 ) -> RunResult:
     """Run one mission in closed loop until the planner is done or ``max_time_s`` (s).
 
@@ -69,6 +74,9 @@ def simulate(
     ``autopilot`` is the vehicle's: Zeno's mission manager (``zeno``) or ArduPilot
     (``ardupilot``, :mod:`zenomission.sim.autopilot`; ``frame`` ``sub`` or ``boat``).
     """
+    if stepping not in STEPPINGS:
+        raise ValueError(f"stepping {stepping!r}: one of {', '.join(STEPPINGS)}")
+    quiet = stepping == "block"
     if autopilot not in AUTOPILOTS:
         raise ValueError(f"autopilot {autopilot!r}: one of {', '.join(AUTOPILOTS)}")
     run_seed = scenario.seed if seed is None else seed
@@ -143,7 +151,7 @@ def simulate(
     sensor_period = 1.0 / sensor.frequency_hz
     t = 0.0
     next_progress = 0.0
-    ned2ll = fast.ned2ll
+    ned2ll = fast.ned2ll_flat  # the fix as lat, lon: a flat frame in the loop (see its error)
     try:
         while True:
             t_nav = nav_k / NAV_HZ
@@ -193,7 +201,8 @@ def simulate(
                         course,
                     )
                     planner.on_nav(nav)
-                planner.tick(t)
+                if not (quiet and planner.quiet_tick(t)):
+                    planner.tick(t)
             if t_sen <= t_next and t_sen <= t_nav:
                 sen_k += 1
                 # The sensor samples the water where the vehicle is, not where it says it is.
