@@ -9,7 +9,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from zenomission.geo import LocalFrame, distance_m, geodetic2ned, ll2ne, ned2geodetic
+from zenomission.geo import (
+    FLAT_ERROR_M,
+    FLAT_RADIUS_M,
+    FastFrame,
+    LocalFrame,
+    distance_m,
+    geodetic2ned,
+    ll2ne,
+    ned2geodetic,
+)
 
 
 def test_ned_of_a_point_north_is_north() -> None:
@@ -69,3 +78,33 @@ def test_local_round_trip_under_1mm(
     assert distance_m((float(lat), float(lon)), (float(lat2), float(lon2))) < 1e-3
     n2, e2 = frame.local2ned(a, b)
     assert np.allclose([n2, e2], [n, e], atol=1e-4)
+
+
+@given(
+    st.floats(-80, 80),
+    st.floats(-180, 180),
+    st.floats(0, FLAT_RADIUS_M),
+    st.floats(-math.pi, math.pi),
+)
+@settings(max_examples=100, deadline=None)
+def test_the_loops_flat_frame_is_within_its_error_of_pyproj(
+    lat0: float, lon0: float, r: float, bearing: float
+) -> None:
+    fast = FastFrame(LocalFrame((lat0, lon0), 0.3, (0.0, 0.0)))
+    n, e = r * math.cos(bearing), r * math.sin(bearing)
+    exact = fast.ned2ll(n, e)
+    flat = fast.ned2ll_flat(n, e)
+    assert -180.0 <= flat[1] < 180.0
+    assert distance_m(exact, flat) < FLAT_ERROR_M
+
+
+def test_the_loops_flat_frame_error_at_1km_on_the_lake() -> None:
+    fast = FastFrame(LocalFrame((43.706, 10.4755), 0.0, (0.0, 0.0)))
+    worst = max(
+        distance_m(
+            fast.ned2ll(1000 * math.cos(a), 1000 * math.sin(a)),
+            fast.ned2ll_flat(1000 * math.cos(a), 1000 * math.sin(a)),
+        )
+        for a in np.linspace(-math.pi, math.pi, 73)
+    )
+    assert 1e-6 < worst < 5e-5  # 0.013 mm: the third-order terms, r^3 / R^2
