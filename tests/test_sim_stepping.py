@@ -5,7 +5,7 @@ can happen (:meth:`Planner.quiet_tick`) and takes readings into the maps a block
 time; ``stepping="step"`` runs every check on every step. A whole mission per bench
 family on the lake (each family's first seed, as the bench flies it) must give the same
 events, phases, records and log lines in both, and block stepping must have been taken
-on most steps of the exploration (or it would prove nothing).
+on most steps, going round a patch too (or it would prove nothing).
 """
 
 from __future__ import annotations
@@ -55,11 +55,10 @@ def _same(block: RunResult, step: RunResult) -> None:
     assert block.stopped == step.stopped
 
 
-def _explored_quietly(block: RunResult) -> bool:
-    """Most exploring ticks were quiet ones (or block stepping would prove nothing)."""
+def _mostly_quiet(block: RunResult) -> bool:
+    """Most ticks were quiet ones (or block stepping would prove nothing)."""
     assert block.planner is not None
-    exploring = sum(1 for p in block.phase if p == "explore")
-    return block.planner.quiet_ticks >= 0.8 * exploring > 0
+    return block.planner.quiet_ticks >= 0.8 * len(block.t)
 
 
 @pytest.mark.parametrize("family", ALL_FAMILIES)
@@ -70,7 +69,7 @@ def test_block_and_step_by_step_fly_the_same_mission(
     step = _run(lake_suite[family], "robust", "step")
     _same(block, step)
     assert step.planner is not None and step.planner.quiet_ticks == 0
-    assert _explored_quietly(block)
+    assert _mostly_quiet(block)
 
 
 @pytest.mark.parametrize("tracker", ["seed", "backup"])
@@ -79,7 +78,10 @@ def test_the_other_trackers_fly_the_same_mission_too(
 ) -> None:
     block = _run(lake_suite["two"], tracker, "block")
     _same(block, _run(lake_suite["two"], tracker, "step"))
-    assert _explored_quietly(block)
+    assert _mostly_quiet(block)
+    # These missions are mostly going round: quiet there too, not only exploring.
+    assert block.planner is not None
+    assert block.planner.quiet_ticks > sum(1 for p in block.phase if p == "explore")
 
 
 def test_an_autopilot_without_quiet_steps_is_stepped_in_full(

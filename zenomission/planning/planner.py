@@ -794,16 +794,16 @@ class Planner:
         self._mission_completed()
 
     def quiet_tick(self, t_s: float) -> bool:
-        """:meth:`tick` at ``t_s`` (s) when it can only let time pass: exploring on the list
-        the vehicle is flying, nothing due (the time budget far, the legs cut for the
-        current as they are, no answer from the vehicle to take in). True if it was so;
+        """:meth:`tick` at ``t_s`` (s) when it can only let time pass: on the list the
+        vehicle is flying, nothing due (the time budget far, the legs cut for the current
+        as they are, no answer from the vehicle to take in). True if it was so;
         False, with nothing changed but the clock, when :meth:`tick` must run instead.
 
         The simulation's loop takes this way first (see ``simulate(stepping=...)``): a
         tick costs what its checks cost, on every step of a mission."""
         self.t_s = max(self.t_s, t_s)
         if (
-            self.phase != "explore"
+            self.phase == "done"
             or self.silent
             or self.nav is None
             or not self.deciding
