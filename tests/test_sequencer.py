@@ -194,3 +194,21 @@ def test_a_vehicle_that_stops_flying_our_list_is_reported_stalled() -> None:
     assert rig.seq.stalled
     rig.seq.replace(waypoints((0.0, 40.0)))
     assert not rig.seq.stalled
+
+
+def test_an_idle_step_is_taken_only_when_a_step_would_do_nothing() -> None:
+    rig = Rig()
+    assert not rig.seq.idle_step(0.1)  # IDLE: nothing flown yet
+    rig.seq.replace(waypoints((0.0, 20.0), (0.0, 40.0)))
+    assert not rig.seq.idle_step(0.1)  # a list on its way
+    rig.run(5.0, until=lambda: rig.seq.pending is None)
+    assert rig.seq.pending is None and rig.link.state() == "RUNNING"
+    commands = rig.seq.stats.commands
+    assert rig.seq.idle_step(rig.t + 0.1) and rig.seq.t_s == rig.t + 0.1
+    assert rig.seq.stats.commands == commands and not rig.seq.stalled
+    rig.vehicle.pause()  # someone else pauses it: an answer to take in
+    rig.t += 0.3
+    rig.link.deliver(rig.t)
+    assert rig.link.state() == "PAUSED" and not rig.seq.idle_step(rig.t)
+    rig.seq.step(rig.t)  # the full step sees it
+    assert not rig.seq.idle_step(rig.t + 0.1)  # standing: the stall clock runs

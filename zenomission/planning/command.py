@@ -15,7 +15,7 @@ enough for the link it is on.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -135,14 +135,16 @@ class Wrapped:
         """Send what is due at vehicle time ``t_s`` (s)."""
         self.inner.step(t_s)
 
-    def idle_step(self, t_s: float) -> bool:
-        """The inner commander's ``idle_step`` (a step when nothing can be due, see
-        :meth:`Sequencer.idle_step`); False for one that has none, or when this wrapper's
-        own :meth:`step` does more than pass the step on: :meth:`step` must run."""
+    def idle_stepper(self) -> Callable[[float], bool] | None:
+        """The innermost commander's ``idle_step`` (a step when nothing can be due, see
+        :meth:`Sequencer.idle_step`), looked up once: None for one that has none, or when
+        a wrapper's own :meth:`step` does more than pass the step on."""
+        if type(self).step is not Wrapped.step:
+            return None
+        if isinstance(self.inner, Wrapped):
+            return self.inner.idle_stepper()
         idle = getattr(self.inner, "idle_step", None)
-        if idle is None or type(self).step is not Wrapped.step:
-            return False
-        return bool(idle(t_s))
+        return idle if callable(idle) else None
 
     def replace_cost_s(self) -> float:
         """Vehicle seconds (s) a replacement is expected to take, measured."""

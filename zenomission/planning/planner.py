@@ -283,6 +283,8 @@ class Planner:
             unknown_current_mps=self._unknown_current_mps,
         )
         self.commander: Commander = self.guard
+        #: The commander's step when nothing can be due (see :meth:`quiet_tick`), or None.
+        self._idle_step = self.guard.idle_stepper()
         self._log = log
         self.silence_s = silence_s
         self.maps = Maps(params.area, params.radius_m)
@@ -812,7 +814,8 @@ class Planner:
             or (self.last_nav_t is not None and t_s - self.last_nav_t > self.silence_s)
         ):
             return False
-        if self._budget_far() and self._current_settled() and self.guard.idle_step(t_s):
+        idle = self._idle_step
+        if idle is not None and self._budget_far() and self._current_settled() and idle(t_s):
             self.quiet_ticks += 1
             return True
         return False
