@@ -92,3 +92,31 @@ def test_the_mapping_teams_grids_replace_the_maps(lake: Params) -> None:
     assert theirs.occupancy_grid("flag") == ours.occupancy_grid("flag")
     got = np.array(theirs.occupancy_grid("reliable"))
     assert np.abs(got - np.array(ours.occupancy_grid("reliable"))).max() <= 1
+
+
+@given(
+    st.lists(
+        st.tuples(st.floats(-5, 75), st.floats(-5, 100), st.floats(0, 100)),
+        min_size=1,
+        max_size=120,
+    )
+)
+@settings(max_examples=40, deadline=None)
+def test_a_block_of_readings_goes_in_as_one_by_one(lake: Params, readings) -> None:  # type: ignore[no-untyped-def]
+    small, large = Maps(lake.area, lake.radius_m), Maps(lake.area, lake.radius_m)
+    small._take_in_one_by_one(readings)
+    large._take_in_vectorised(readings)
+    # The two ways of taking a block in: the same arithmetic, the same order, the same bits.
+    assert np.array_equal(small.weight, large.weight)
+    assert np.array_equal(small.wsum, large.wsum)
+    # Read after each reading, the maps hold the same sums (added in another order).
+    each = Maps(lake.area, lake.radius_m)
+    block = Maps(lake.area, lake.radius_m)
+    for a, b, c in readings:
+        each.update(a, b, c)
+        each.flush()
+        block.update(a, b, c)
+    assert np.allclose(each.weight, block.weight, rtol=1e-12, atol=1e-12)
+    assert np.allclose(each.virtual, block.virtual, rtol=1e-12, atol=1e-9)
+    assert np.array_equal(each.flag, block.flag) and np.array_equal(each.visited, block.visited)
+    assert block.readings == len(readings)

@@ -34,6 +34,8 @@ from zenomission.geo import FloatArray
 RELIABILITY_WEIGHT = 5.0
 #: Reading positions are rounded to this step (m) inside their cell for the weights.
 STENCIL_STEP_M = 0.05
+#: Blocks of fewer readings than this are taken in one by one (see :meth:`Maps.flush`).
+SMALL_BLOCK = 48
 
 
 @lru_cache(maxsize=20000)
@@ -139,13 +141,42 @@ class Maps:
 
         Readings whose stencil crosses the grid's edge are added first, one by one, then
         the others in one ``np.add.at``: the order in which each cell received them before
-        the update was vectorised (the edge ones at once, the others at the next read)."""
+        the update was vectorised (the edge ones at once, the others at the next read).
+        A block of fewer than SMALL_BLOCK readings is worked out one by one (numpy's cost
+        per call is more than theirs), with the same arithmetic and order."""
         if not self._pending:
             return
         self._mark()
-        block = np.array(self._pending, dtype=float).reshape(-1, 3)
-        self._pending.clear()
-        self._marked = 0
+        pending, self._pending, self._marked = self._pending, [], 0
+        if len(pending) < SMALL_BLOCK:
+            self._take_in_one_by_one(pending)
+        else:
+            self._take_in_vectorised(pending)
+
+    def _take_in_one_by_one(self, pending: list[tuple[float, float, float]]) -> None:
+        """:meth:`flush` for a small block: each reading's cell and stencil in floats."""
+        starts: list[int] = []
+        weights: list[FloatArray] = []
+        values: list[float] = []
+        h, w_cols = self._shape
+        for a_m, b_m, c_pct in pending:
+            i, j = math.floor(a_m / self.cell_a), math.floor(b_m / self.cell_b)
+            fa = round((a_m - i * self.cell_a) / STENCIL_STEP_M)
+            fb = round((b_m - j * self.cell_b) / STENCIL_STEP_M)
+            oi, oj, st = _stencil(fa, fb, self.cell_a, self.cell_b, self.radius_m)
+            i0, j0 = i + oi, j + oj
+            if i0 >= 0 and j0 >= 0 and i0 + h <= self.rows and j0 + w_cols <= self.cols:
+                starts.append(i0 * self.cols + j0)
+                weights.append(st.reshape(-1))
+                values.append(c_pct)
+            else:
+                self._add_clipped(i0, j0, st, c_pct)
+        if starts:
+            self._add_inner(np.array(starts), np.concatenate(weights), np.array(values))
+
+    def _take_in_vectorised(self, pending: list[tuple[float, float, float]]) -> None:
+        """:meth:`flush` for a large block: cells and stencils in arrays."""
+        block = np.array(pending, dtype=float).reshape(-1, 3)
         i, j = self._cells(block)
         # round() as Python's: half to even, as np.rint.
         fa = np.rint((block[:, 0] - i * self.cell_a) / STENCIL_STEP_M).astype(np.int64)
@@ -160,22 +191,30 @@ class Maps:
         j0 = j.astype(np.int64) + oj
         inner = (i0 >= 0) & (j0 >= 0) & (i0 + h <= self.rows) & (j0 + w_cols <= self.cols)
         for k in np.flatnonzero(~inner):
-            st = stencils[inverse[k]][2]
-            a0, b0 = int(i0[k]), int(j0[k])
-            ci0, cj0 = max(0, a0), max(0, b0)
-            ci1, cj1 = min(self.rows, a0 + h), min(self.cols, b0 + w_cols)
-            if ci0 < ci1 and cj0 < cj1:
-                ws = st[ci0 - a0 : ci1 - a0, cj0 - b0 : cj1 - b0]
-                self._weight[ci0:ci1, cj0:cj1] += ws
-                self._wsum[ci0:ci1, cj0:cj1] += ws * block[k, 2]
-        if not inner.any():
-            return
-        stack = np.stack([st for _, _, st in stencils]).reshape(len(stencils), -1)
-        w = stack[inverse[inner]].ravel()
-        idx = ((i0[inner] * self.cols + j0[inner])[:, None] + self._offsets).ravel()
-        c = np.repeat(block[inner, 2], self._offsets.size)
-        np.add.at(self._weight.reshape(-1), idx, w)
-        np.add.at(self._wsum.reshape(-1), idx, w * c)
+            self._add_clipped(int(i0[k]), int(j0[k]), stencils[inverse[k]][2], block[k, 2])
+        if inner.any():
+            stack = np.stack([st for _, _, st in stencils]).reshape(len(stencils), -1)
+            self._add_inner(
+                i0[inner] * self.cols + j0[inner], stack[inverse[inner]].ravel(), block[inner, 2]
+            )
+
+    def _add_clipped(self, i0: int, j0: int, st: FloatArray, c_pct: float) -> None:
+        """Add one stencil ``st`` whose first cell is (i0, j0), clipped to the grid."""
+        h, w_cols = st.shape
+        ci0, cj0 = max(0, i0), max(0, j0)
+        ci1, cj1 = min(self.rows, i0 + h), min(self.cols, j0 + w_cols)
+        if ci0 < ci1 and cj0 < cj1:
+            ws = st[ci0 - i0 : ci1 - i0, cj0 - j0 : cj1 - j0]
+            self._weight[ci0:ci1, cj0:cj1] += ws
+            self._wsum[ci0:ci1, cj0:cj1] += ws * c_pct
+
+    def _add_inner(self, starts: np.ndarray, weights: FloatArray, values: FloatArray) -> None:
+        """Add whole stencils: their first cells' flat indices, their weights one after the
+        other (flattened), one reading (percent) each."""
+        idx = (starts[:, None] + self._offsets).ravel()
+        c = np.repeat(values, self._offsets.size)
+        np.add.at(self._weight.reshape(-1), idx, weights)
+        np.add.at(self._wsum.reshape(-1), idx, weights * c)
 
     def load_grids(
         self,
