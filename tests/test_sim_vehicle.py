@@ -263,3 +263,45 @@ def test_a_guided_sub_closes_on_its_moving_target_sideways_in_a_current() -> Non
     for _ in range(100):
         v.advance(0.1)
     assert v.speed == 0.0
+
+
+def test_a_straight_stretch_flown_at_once_is_where_the_steps_take_it() -> None:
+    def vehicle() -> Vehicle:
+        v = Vehicle(_flat, 0.0, 0.0, yaw_rad=0.4)
+        v.upload([Waypoint(150.0, 20.0, speed_mps=0.5), Waypoint(150.0, 90.0, speed_mps=0.5)])
+        v.start()
+        return v
+
+    steps, fast = vehicle(), vehicle()
+    assert fast.straight_steps(0.1) == 0  # turning onto the leg, then speeding up
+    t = 0
+    while fast.straight_steps(0.1) < 2:
+        fast.advance(0.1)
+        steps.advance(0.1)
+        t += 1
+    assert t < 400
+    k = fast.straight_steps(0.1)
+    # The leg's end within two steps' travel of its acceptance radius is flown step by step.
+    left = math.hypot(150.0 - fast.n, 20.0 - fast.e) - fast.model.accept_radius_m
+    assert 0 <= left - k * 0.05 < 3 * 0.05
+    n, e = fast.cruise(k, 0.1)
+    for i in range(k):
+        steps.advance(0.1)
+        assert math.hypot(steps.n - n[i], steps.e - e[i]) < 1e-8
+    assert (fast.n, fast.e) == (n[-1], e[-1]) and fast.index == steps.index == 0
+    assert fast.straight_steps(0.1) == 0  # the waypoint is reached step by step
+    while fast.index == 0:
+        fast.advance(0.1)
+        steps.advance(0.1)
+    assert steps.index == 1 and math.hypot(steps.n - fast.n, steps.e - fast.e) < 1e-8
+
+
+def test_nothing_is_flown_at_once_in_a_current_or_stopping_at_waypoints() -> None:
+    for current, stops in (((0.05, 0.0), False), ((0.0, 0.0), True)):
+        v = Vehicle(_flat, 0.0, 0.0, model=VehicleModel(stop_at_waypoints=stops))
+        v.current_ne_mps = current
+        v.upload([Waypoint(300.0, 0.0, speed_mps=0.5)])
+        v.start()
+        for _ in range(600):
+            v.advance(0.1)
+            assert v.straight_steps(0.1) == 0

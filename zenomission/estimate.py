@@ -35,6 +35,14 @@ def estimate_duration_s(
     vehicle.start()
     t = 0.0
     while vehicle.state is State.RUNNING and t < max_s:
+        straight = vehicle.straight_steps(STEP_S)
+        if straight > 1:  # a straight stretch at once, the clock summed as step by step
+            steps = 0
+            while steps < straight and t < max_s:
+                t += STEP_S
+                steps += 1
+            vehicle.cruise(steps, STEP_S)
+            continue
         vehicle.advance(STEP_S)
         t += STEP_S
     return t
@@ -137,6 +145,17 @@ def _excursion_m(
     legs: list[int] = []
     steps = 0
     while vehicle.state is State.RUNNING and steps * STEP_S < max_s:
+        straight = vehicle.straight_steps(STEP_S)
+        if straight > 1:  # a straight stretch at once (most of a lawnmower's lines)
+            k = 0
+            while k < straight and (steps + k) * STEP_S < max_s:
+                k += 1
+            n, e = vehicle.cruise(k, STEP_S)
+            every = np.arange(1 + (steps + 1) % 2, k + 1, 2) - 1  # the even step counts
+            track.extend(zip(n[every].tolist(), e[every].tolist(), strict=True))
+            legs.extend([vehicle.index] * len(every))
+            steps += k
+            continue
         vehicle.advance(STEP_S)
         steps += 1
         if steps % 2 == 0:  # every 0.2 s: an excursion lasts seconds

@@ -38,7 +38,10 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 from zenomission.errors import ZenoError
+from zenomission.geo import FloatArray
 from zenomission.mission import Waypoint
 
 
@@ -103,6 +106,11 @@ class VehicleModel:
 def wrap_pi(angle_rad: float) -> float:
     """Angle wrapped to [-pi, pi)."""
     return (angle_rad + _PI) % _TWO_PI - _PI
+
+
+#: A heading this close (rad) to the waypoint's is flown as a straight line by the
+#: planner's model flights (see :meth:`Vehicle.straight_steps`).
+STRAIGHT_ERR_RAD = 1e-11
 
 
 class Vehicle:
@@ -321,6 +329,45 @@ class Vehicle:
         self.n += (vn + cn) * dt_s
         self.e += (ve + ce) * dt_s
         self._towards_depth(g[4], dt_s)
+
+    def straight_steps(self, dt_s: float) -> int:
+        """How many steps of ``dt_s`` (s) :meth:`cruise` may fly at once: 0 unless the
+        vehicle runs a leg of its list in still water at the waypoint's speed and depth,
+        not stopping, heading within STRAIGHT_ERR_RAD of the waypoint; never within two
+        steps of the waypoint's acceptance radius (it is reached step by step)."""
+        if (
+            self.guided is not None
+            or self.state is not State.RUNNING
+            or self.stopping
+            or self.index >= len(self.mission)
+            or self.current_ne_mps[0]
+            or self.current_ne_mps[1]
+        ):
+            return 0
+        tn, te, wp = self.mission[self.index]
+        tn -= self.nav_dn_m
+        te -= self.nav_de_m
+        if self.speed <= 0 or self.speed != wp.speed_mps or wp.depth_m != self.depth:
+            return 0
+        err = (math.atan2(te - self.e, tn - self.n) - self.yaw + _PI) % _TWO_PI - _PI
+        if abs(err) > STRAIGHT_ERR_RAD:
+            return 0
+        step_m = self.speed * dt_s
+        left_m = math.hypot(tn - self.n, te - self.e) - self.model.accept_radius_m - 2 * step_m
+        return max(0, int(left_m / step_m))
+
+    def cruise(self, steps: int, dt_s: float) -> tuple[FloatArray, FloatArray]:
+        """Fly ``steps`` steps of ``dt_s`` (s) at once, as a straight line at the heading and
+        speed held (no more than :meth:`straight_steps` allows: then :meth:`advance` would
+        have turned by under STRAIGHT_ERR_RAD in all: about 1e-9 m off in 100 m). Returns the
+        positions (NED m, north and east arrays) after each step."""
+        if steps <= 0:
+            return np.empty(0), np.empty(0)
+        k = np.arange(1, steps + 1) * (self.speed * dt_s)
+        n = self.n + k * math.cos(self.yaw)
+        e = self.e + k * math.sin(self.yaw)
+        self.n, self.e = float(n[-1]), float(e[-1])
+        return n, e
 
     def advance(self, dt_s: float) -> None:
         """Integrate the motion over ``dt_s`` seconds (call with small steps, <= 0.1 s)."""
