@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 import shapely
@@ -163,10 +163,11 @@ class WorkArea:
         return d if self.polygon.covers(p) else -d
 
     def inner(self, clearance_m: float) -> Polygon:
-        """The area shrunk by ``clearance_m`` (m) (mitred corners), possibly empty."""
+        """The area shrunk by ``clearance_m`` (m) (mitred corners), possibly empty.
+        Remembered: the guard asks for the same few insets on every list it checks."""
         if clearance_m <= 0:
             return self.polygon
-        return self.polygon.buffer(-clearance_m, join_style="mitre")
+        return _inner(self, float(clearance_m))
 
     def cell_of(self, a_m: float, b_m: float) -> tuple[int, int]:
         """Grid cell [row, column] of Local (a, b) (m), as the report's [int(a), int(b)]."""
@@ -192,3 +193,9 @@ class WorkArea:
         geom = Point(path_local_m[0]) if len(path_local_m) == 1 else LineString(path_local_m)
         covered = shapely.intersection(geom.buffer(radius_m, quad_segs=quad_segs), self.polygon)
         return float(covered.area / self.polygon.area)
+
+
+@lru_cache(maxsize=256)
+def _inner(area: WorkArea, clearance_m: float) -> Polygon:
+    """:meth:`WorkArea.inner` of a positive clearance (m)."""
+    return area.polygon.buffer(-clearance_m, join_style="mitre")
