@@ -88,8 +88,9 @@ class Maps:
         """Add one reading ``c_pct`` (percent) taken at Local (a, b) metres.
 
         Readings are taken in all at once, vectorised over the block of readings since
-        the last time a map was read (:meth:`flush`): the same maps, to the bit, as one by
-        one (each cell's sums are added in the same order).
+        the last time a map was read (:meth:`flush`): the same maps, to the bit, as when
+        each reading's stencil was worked out as it came (each cell's sums are added in
+        the same order).
         """
         self.readings += 1
         self._pending.append((a_m, b_m, c_pct))
@@ -126,13 +127,21 @@ class Maps:
         """Mark the cells of the pending readings visited (and flag them 100 where 0)."""
         if self._marked == len(self._pending):
             return
-        block = np.array(self._pending[self._marked :], dtype=float).reshape(-1, 3)
+        new = self._pending[self._marked :]
         self._marked = len(self._pending)
-        i, j = self._cells(block)
+        flag = self._flag
+        if len(new) < SMALL_BLOCK:
+            for a_m, b_m, _ in new:
+                i0, j0 = math.floor(a_m / self.cell_a), math.floor(b_m / self.cell_b)
+                if 0 <= i0 < self.rows and 0 <= j0 < self.cols:
+                    self._visited[i0, j0] = True
+                    if flag[i0, j0] == 0:
+                        flag[i0, j0] = 100
+            return
+        i, j = self._cells(np.array(new, dtype=float).reshape(-1, 3))
         ok = (i >= 0) & (i < self.rows) & (j >= 0) & (j < self.cols)
         i, j = i[ok].astype(np.intp), j[ok].astype(np.intp)
         self._visited[i, j] = True
-        flag = self._flag
         cells = flag[i, j]
         flag[i[cells == 0], j[cells == 0]] = 100
 
