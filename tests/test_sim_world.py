@@ -280,3 +280,90 @@ def test_an_estimate_is_scored_against_the_part_of_the_truth_it_touches() -> Non
     near = estimate_score(Point(0.0, 22.0).buffer(1.0), truth)
     assert near["true_area_m2"] == pytest.approx(big.area, rel=1e-3)
     assert near["iou"] == 0.0
+
+
+def _blob_and_c(params: Params, blob: tuple[float, float, float, float, float]) -> Field:
+    """The C polygon (falloff 1.5 m) and one blob (north, east m from the C's corner, peak
+    percent, sigma m, heading rad), drifting."""
+    world, fast = _c_field(params, 1.5)
+    dn, de, peak, sigma, heading = blob
+    n0, e0 = fast.ll2ned(*C_SHAPE[0])
+    return dataclasses.replace(
+        world,
+        centres_ne_m=np.array([[n0 + dn, e0 + de]]),
+        peaks_pct=np.array([peak]),
+        sigmas_m=np.array([[sigma, 0.6 * sigma]]),
+        headings_rad=np.array([heading]),
+        drift_ne_mps=(0.01, -0.02),
+    )
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.tuples(
+        st.floats(-20, 20), st.floats(-20, 20), st.floats(5, 90), st.floats(0.5, 6), st.floats(0, 3)
+    ),
+    st.floats(5, 95),
+    st.floats(0, math.pi),
+    st.floats(0.1, 0.6),
+    st.floats(0, 200),
+)
+def test_a_grid_drawn_for_a_level_gives_the_same_contours_as_the_whole_field(
+    blob: tuple[float, float, float, float, float],
+    level: float,
+    angle: float,
+    step: float,
+    t: float,
+) -> None:
+    import contourpy
+
+    from zenomission.perception.patch import filled_region
+
+    world = _blob_and_c(_small(), blob)
+    xs = np.arange(-30.0, 30.0, step)
+    ys = np.arange(-25.0, 35.0, step)
+    aa, bb = np.meshgrid(xs, ys)
+    n0, e0 = world._edges[0][0][:2]
+    nn = n0 + aa * math.cos(angle) - bb * math.sin(angle)  # a rotated grid, as Local's
+    ee = e0 + aa * math.sin(angle) + bb * math.cos(angle)
+    full = world.value(nn, ee, t)
+    fast = world.value_for_level(nn, ee, t, level)
+    assert np.array_equal(full >= level, fast >= level)
+    assert np.array_equal(full > level, fast > level)
+    lines = [np.asarray(a) for a in contourpy.contour_generator(xs, ys, full).lines(level)]
+    same = [np.asarray(a) for a in contourpy.contour_generator(xs, ys, fast).lines(level)]
+    assert len(lines) == len(same)
+    assert all(np.array_equal(a, b) for a, b in zip(lines, same, strict=True))
+    assert filled_region(xs, ys, full, level).equals_exact(filled_region(xs, ys, fast, level), 0)
+
+
+def test_a_grid_drawn_for_a_level_skips_the_water_far_from_it() -> None:
+    world = _blob_and_c(_small(), (0.0, 0.0, 0.0, 1.0, 0.0))  # the C alone (no blob)
+    xs = np.arange(-40.0, 40.0, 0.25)
+    nn, ee = np.meshgrid(xs, xs)
+    n0, e0 = world._edges[0][0][:2]
+    full = world.value(nn + n0, ee + e0)
+    fast = world.value_for_level(nn + n0, ee + e0, 0.0, 50.0)
+    # Most of the grid is only on its side of the level, not worked out.
+    assert np.count_nonzero(fast == full) < 0.2 * full.size
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.tuples(
+        st.floats(-20, 20), st.floats(-20, 20), st.floats(5, 90), st.floats(0.5, 6), st.floats(0, 3)
+    ),
+    st.floats(5, 95),
+    st.integers(0, 2**32 - 1),
+)
+def test_a_track_is_at_or_above_a_level_where_the_whole_field_says(
+    blob: tuple[float, float, float, float, float], level: float, seed: int
+) -> None:
+    world = _blob_and_c(_small(), blob)
+    rng = np.random.default_rng(seed)
+    n0, e0 = world._edges[0][0][:2]
+    steps = rng.normal(0.0, 0.3, (3000, 2))  # a wandering track, 0.1 s apart
+    n = n0 - 10 + np.cumsum(steps[:, 0])
+    e = e0 - 10 + np.cumsum(steps[:, 1])
+    t = 0.1 * np.arange(len(n))
+    assert np.array_equal(world.at_or_above(n, e, t, level), world.value_track(n, e, t) >= level)

@@ -69,6 +69,20 @@ class RunResult:
     #: Why the run ended before its mission did (a time limit, a refusing vehicle, a
     #: pilot taking over...); None for a mission flown to its end.
     stopped: str | None = None
+    _arrays: tuple[int, np.ndarray, np.ndarray, np.ndarray] | None = field(
+        default=None, init=False, repr=False, compare=False
+    )
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The records' ``t`` (s), ``n`` and ``e`` (NED m) as read-only numpy arrays, made
+        once for as many records as there are (the scorer reads them many times)."""
+        if self._arrays is None or self._arrays[0] != len(self.t):
+            t, n, e = (np.array(c, dtype=float) for c in (self.t, self.n, self.e))
+            for c in (t, n, e):
+                c.setflags(write=False)
+            self._arrays = (len(self.t), t, n, e)
+        _, t, n, e = self._arrays
+        return t, n, e
 
     def add(
         self,

@@ -192,3 +192,102 @@ class Field:
             total += peak * np.exp(-0.5 * ((u / s1) ** 2 + (v / s2) ** 2))
         total += self._polygons_at(n, e, t)
         return np.minimum(total, 100.0)
+
+    @cached_property
+    def slope_bound_pct_per_m(self) -> float:
+        """An upper bound (percent per metre) on how fast the field changes with position at
+        any one time: each blob's steepest slope, ``peak / (sigma_min * sqrt(e))``, and each
+        polygon's, ``peak / (4 falloff)`` (its signed distance changes by at most a metre a
+        metre), summed; the cap at 100 percent only flattens it."""
+        blobs = sum(
+            float(p) / (float(min(s)) * math.sqrt(math.e))
+            for p, s in zip(self.peaks_pct, self.sigmas_m, strict=True)
+        )
+        return blobs + sum(peak / (4.0 * falloff) for _, _, peak, falloff in self.polygons)
+
+    def value_for_level(
+        self, n_m: ArrayLike, e_m: ArrayLike, t_s: float, level_pct: float, block: int = 8
+    ) -> FloatArray:
+        """:meth:`value` on a regular grid of NED points (2-D arrays, any orientation), for
+        drawing the contour of ``level_pct`` from it: the same bits as :meth:`value` on
+        every corner of a grid cell that the level crosses and wherever the value is
+        within a slope bound of the level; elsewhere a value on the same side of the level
+        (at or above it, or below) as :meth:`value`'s. Contour lines and filled regions at
+        ``level_pct`` are then the same as from :meth:`value`, at the cost of the points
+        near the level and one point in ``block`` x ``block`` (the scorer's 0.25 m grids
+        spend most of their time far from the contour).
+
+        The side is known from the nearest of every ``block``-th point in each direction:
+        within its distance (m) times :attr:`slope_bound_pct_per_m` of it."""
+        n = np.asarray(n_m, dtype=float)
+        e = np.asarray(e_m, dtype=float)
+        if n.ndim != 2 or n.shape != e.shape or min(n.shape) < 2 * block:
+            return self.value(n, e, t_s)
+        rows = _every(n.shape[0], block)
+        cols = _every(n.shape[1], block)
+        near_r = _nearest_of(rows, n.shape[0])
+        near_c = _nearest_of(cols, n.shape[1])
+        coarse = self.value(n[np.ix_(rows, cols)], e[np.ix_(rows, cols)], t_s)
+        z = coarse[np.ix_(near_r, near_c)]
+        rep = np.ix_(rows[near_r], cols[near_c])
+        away_m = np.hypot(n - n[rep], e - e[rep])
+        # The bound, widened for rounding (values are within 1e-9 percent of their floats).
+        exact = np.abs(z - level_pct) <= self.slope_bound_pct_per_m * away_m * (1 + 1e-6) + 1e-6
+        z[exact] = self.value(n[exact], e[exact], t_s)
+        # Every side is now right; the corners of the cells the level crosses, exact too.
+        cut = np.zeros((n.shape[0] - 1, n.shape[1] - 1), dtype=bool)
+        for up in (z >= level_pct, z > level_pct):  # whichever side the level itself counts on
+            cut |= (up[:-1, :-1] != up[1:, :-1]) | (up[:-1, :-1] != up[:-1, 1:])
+            cut |= up[:-1, :-1] != up[1:, 1:]
+        corner = np.zeros(n.shape, dtype=bool)
+        corner[:-1, :-1] |= cut
+        corner[1:, :-1] |= cut
+        corner[:-1, 1:] |= cut
+        corner[1:, 1:] |= cut
+        todo = corner & ~exact
+        z[todo] = self.value(n[todo], e[todo], t_s)
+        return z
+
+    def at_or_above(
+        self, n_m: ArrayLike, e_m: ArrayLike, t_s: ArrayLike, level_pct: float, block: int = 16
+    ) -> np.ndarray:
+        """Whether :meth:`value_track` is at or above ``level_pct`` at each (n, e, t) of a
+        track (NED m, s; arrays of one length), the same booleans, at the cost of one point
+        in ``block`` and those near the level: a track's points are close together, and
+        the field changes by at most :attr:`slope_bound_pct_per_m` a metre (and as fast as
+        its drift carries that)."""
+        n = np.asarray(n_m, dtype=float)
+        e = np.asarray(e_m, dtype=float)
+        t = np.asarray(t_s, dtype=float)
+        if len(n) < 2 * block:
+            return self.value_track(n, e, t) >= level_pct
+        rep = representatives(len(n), block)
+        picked = np.unique(rep)
+        z = np.empty(len(n))
+        z[picked] = self.value_track(n[picked], e[picked], t[picked])
+        z = z[rep]
+        away_m = np.hypot(n - n[rep], e - e[rep]) + math.hypot(*self.drift_ne_mps) * np.abs(
+            t - t[rep]
+        )
+        near = np.abs(z - level_pct) <= self.slope_bound_pct_per_m * away_m * (1 + 1e-6) + 1e-6
+        z[near] = self.value_track(n[near], e[near], t[near])
+        return z >= level_pct
+
+
+def _every(size: int, block: int) -> np.ndarray:
+    """Indices 0, block, 2 block, ... and the last one, of an axis of ``size``."""
+    return np.unique(np.r_[np.arange(0, size, block), size - 1])
+
+
+def _nearest_of(picked: np.ndarray, size: int) -> np.ndarray:
+    """For each index 0..size-1, the position in ``picked`` (sorted) of the nearest one."""
+    idx = np.arange(size)
+    k = np.clip(np.searchsorted(picked, idx), 1, len(picked) - 1)
+    return np.where(idx - picked[k - 1] <= picked[k] - idx, k - 1, k)
+
+
+def representatives(size: int, block: int) -> np.ndarray:
+    """For each of ``size`` track points, the index of its representative: the nearest of
+    every ``block``-th point (and the last)."""
+    picked = _every(size, block)
+    return picked[_nearest_of(picked, size)]

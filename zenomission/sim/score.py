@@ -27,6 +27,7 @@ from zenomission.geo import FloatArray
 from zenomission.params import Params
 from zenomission.perception.patch import filled_region
 from zenomission.record import RunResult
+from zenomission.sim.field import representatives
 
 SAMPLE_STEP_M = 0.25
 
@@ -49,7 +50,7 @@ def true_contours(
     xs = np.arange(x0 - step, x1 + 2 * step, step)
     ys = np.arange(y0 - step, y1 + 2 * step, step)
     ee, nn = np.meshgrid(xs, ys)
-    z = result.field_.value(nn, ee, t_s)
+    z = result.field_.value_for_level(nn, ee, t_s, level_pct)
     if z.max() < level_pct:
         return []
     lines = contourpy.contour_generator(xs, ys, z).lines(level_pct)
@@ -67,7 +68,7 @@ def true_region_local(result: RunResult, level_pct: float, t_s: float) -> BaseGe
     ys = np.arange(y0 - step, y1 + 2 * step, step)
     aa, bb = np.meshgrid(xs, ys)
     nn, ee = area.frame.local2ned(aa, bb)
-    z = result.field_.value(nn, ee, t_s)
+    z = result.field_.value_for_level(nn, ee, t_s, level_pct)
     return filled_region(xs, ys, z, level_pct).intersection(area.polygon)
 
 
@@ -111,7 +112,10 @@ def estimate_score(estimate: BaseGeometry, truth: BaseGeometry) -> dict[str, Any
 
 def path_en(result: RunResult) -> FloatArray:
     """(N, 2) east, north of every record."""
-    return np.column_stack([result.e, result.n]) if result.t else np.zeros((0, 2))
+    if not result.t:
+        return np.zeros((0, 2))
+    _, n, e = result.arrays()
+    return np.column_stack([e, n])
 
 
 def score(result: RunResult) -> dict[str, Any]:
@@ -170,7 +174,6 @@ def score(result: RunResult) -> dict[str, Any]:
         return out
     # Distances to the track from points every SAMPLE_STEP_M along the contour; the track is
     # its records (5 cm apart at 0.5 m/s and 10 Hz), searched with an STR tree.
-    tree = shapely.STRtree(shapely.points(path))
     n_samples = max(2, int(length / SAMPLE_STEP_M))
     parts = [g for g in getattr(clipped, "geoms", [clipped]) if g.length > 0]
     samples = np.concatenate(
@@ -183,7 +186,7 @@ def score(result: RunResult) -> dict[str, Any]:
             for g in parts
         ]
     )
-    _, dist = tree.query_nearest(shapely.points(samples), return_distance=True, all_matches=False)
+    dist = _nearest_m(samples, path)
     out["contour_coverage"] = round(float(np.mean(dist <= params.radius_m)), 4)
     out["mean_distance_m"] = round(float(np.mean(dist)), 3)
     out["p95_distance_m"] = round(float(np.percentile(dist, 95)), 3)
@@ -204,9 +207,8 @@ def max_intrusion(
     field that does not drift has one contour for the whole run: ``lines``, if the caller
     has drawn it)."""
     assert result.field_ is not None
-    t = np.asarray(result.t)
-    c_true = result.field_.value_track(result.n, result.e, t)
-    deep = np.flatnonzero(c_true >= level_pct)
+    t, n, e = result.arrays()
+    deep = np.flatnonzero(result.field_.at_or_above(n, e, t, level_pct))
     if len(deep) == 0:
         return 0.0
     path = path_en(result)
@@ -220,12 +222,58 @@ def max_intrusion(
         at_t = lines if lines is not None else true_contours(result, level_pct, t_s)
         if not at_t:
             continue
-        tree = shapely.STRtree(shapely.points(np.concatenate(at_t)))
-        _, d = tree.query_nearest(
-            shapely.points(path[idx]), return_distance=True, all_matches=False
-        )
-        worst = max(worst, float(d.max()))
+        worst = max(worst, _farthest_m(np.concatenate(at_t), path[idx]))
     return worst
+
+
+def _nearest_m(pts_en_m: FloatArray, track_en_m: FloatArray, block: int = 16) -> FloatArray:
+    """For each of ``pts_en_m`` ((M, 2) m), the distance (m) to the nearest point of
+    ``track_en_m`` (consecutive points of a track, (N, 2) m): the same floats as searching
+    every point, searching only the stretches of the track that can hold a nearest one
+    (a point no farther from ``pts_en_m`` than the farthest of their distances to every
+    ``block``-th point of the track, give or take the way to that point)."""
+    rep = representatives(len(track_en_m), block)
+    picked = np.unique(rep)
+    if len(track_en_m) < 2 * block or len(pts_en_m) == 0:
+        keep = np.arange(len(track_en_m))
+    else:
+        coarse = shapely.STRtree(shapely.points(track_en_m[picked]))
+        _, upper = coarse.query_nearest(
+            shapely.points(pts_en_m), return_distance=True, all_matches=False
+        )
+        near_pts = shapely.STRtree(shapely.points(pts_en_m))
+        d = np.empty(len(track_en_m))
+        d[picked] = near_pts.query_nearest(
+            shapely.points(track_en_m[picked]), return_distance=True, all_matches=False
+        )[1]
+        away = np.hypot(*(track_en_m - track_en_m[rep]).T) * (1 + 1e-9) + 1e-9
+        keep = np.flatnonzero(d[rep] - away <= float(upper.max()))
+    tree = shapely.STRtree(shapely.points(track_en_m[keep]))
+    return tree.query_nearest(shapely.points(pts_en_m), return_distance=True, all_matches=False)[1]
+
+
+def _farthest_m(to_en_m: FloatArray, track_en_m: FloatArray, block: int = 16) -> float:
+    """The largest distance (m) from a point of ``track_en_m`` (consecutive points of a
+    track, (N, 2)) to the nearest of ``to_en_m``, the same float as measuring every point:
+    measured at every ``block``-th point, then at the points that could be farther (a
+    point is no farther than its representative's distance plus the way between them)."""
+    tree = shapely.STRtree(shapely.points(to_en_m))
+
+    def nearest_m(pts: FloatArray) -> FloatArray:
+        return tree.query_nearest(shapely.points(pts), return_distance=True, all_matches=False)[1]
+
+    if len(track_en_m) < 2 * block:
+        return float(nearest_m(track_en_m).max())
+    rep = representatives(len(track_en_m), block)
+    picked = np.unique(rep)
+    d = np.full(len(track_en_m), -np.inf)
+    d[picked] = nearest_m(track_en_m[picked])
+    best = float(d[picked].max())
+    bound = d[rep] + np.hypot(*(track_en_m - track_en_m[rep]).T) * (1 + 1e-9) + 1e-9
+    maybe = np.flatnonzero((bound >= best) & np.isneginf(d))
+    if len(maybe):
+        best = max(best, float(nearest_m(track_en_m[maybe]).max()))
+    return best
 
 
 def _max_outside_m(poly: Any, outside_en_m: np.ndarray) -> float:
@@ -238,7 +286,7 @@ def _max_outside_m(poly: Any, outside_en_m: np.ndarray) -> float:
 
 def summary(result: RunResult) -> dict[str, Any]:
     """The run's summary: phases, path, detection, circumnavigation, and its score."""
-    period = float(np.median(np.diff(result.t))) if len(result.t) > 1 else 0.0
+    period = float(np.median(np.diff(result.arrays()[0]))) if len(result.t) > 1 else 0.0
     phases = Counter(result.phase)
     path = path_en(result)
     length = float(np.hypot(*np.diff(path, axis=0).T).sum()) if len(path) > 1 else 0.0
@@ -295,7 +343,7 @@ def exploration_figures(result: RunResult) -> dict[str, Any]:
     while exploring (0..1), and what a lawnmower (``plan --pattern transects``, lines 2 r
     apart, from the same launch point to the recovery point) is estimated to take (s)."""
     params = result.params
-    period = float(np.median(np.diff(result.t))) if len(result.t) > 1 else 0.0
+    period = float(np.median(np.diff(result.arrays()[0]))) if len(result.t) > 1 else 0.0
     exploring = np.array([p == "explore" for p in result.phase], dtype=bool)
     path = path_en(result)[exploring]
     poly = area_polygon_en(result)
