@@ -441,3 +441,34 @@ def test_the_guard_allows_for_a_current_not_yet_measured(tmp_path: Path) -> None
     is moved in far enough (it was 60 s at 0.14 m outside)."""
     doc = bench_summary(tmp_path, "current", "reach", "current_2", SeedTracker())
     assert doc["score"]["time_outside_area_s"] == 0.0, doc["score"]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.0, 3.0))
+def test_a_list_deep_inside_is_not_flown_and_gets_what_a_flight_gives(
+    seed: int, inset_m: float
+) -> None:
+    """excursion_leg_m skips the model flight of a list whose line keeps the model's wander
+    bound inside the area: it must give what the flight gives, near the border too."""
+    from zenomission.estimate import _deep_inside, _excursion_m, excursion_leg_m
+    from zenomission.sim.vehicle import VehicleModel
+
+    small = load_params(ROOT / "tests/data/small/small.yaml").params
+    assert small is not None
+    area = small.area
+    rng = np.random.default_rng(seed)
+    x0, y0, x1, y1 = area.polygon.bounds
+    c, half = np.array([x0 + x1, y0 + y1]) / 2, np.array([x1 - x0, y1 - y0]) / 2
+    spread = half * (0.3 if seed % 2 else 1.0)  # every other list in the middle: deep inside
+    start, *pts = [
+        (float(a), float(b))
+        for a, b in c + spread * rng.uniform(-1, 1, (int(rng.integers(2, 6)), 2))
+    ]
+    yaw, speed, model = float(rng.uniform(-3, 3)), float(rng.uniform(0, 0.6)), VehicleModel()
+    got = excursion_leg_m(pts, start, yaw, area, 0.5, model, start_speed_mps=speed, inset_m=inset_m)
+    flown = _excursion_m(
+        tuple(pts), start, yaw, area, 0.5, model, 4 * 3600.0, (0.0, 0.0), speed, False, inset_m
+    )
+    assert got == flown
+    deep = _deep_inside(pts, start, area, inset_m + model.wander_bound_m(max(speed, 0.5), 0.1))
+    assert not deep or got == (0.0, 0)

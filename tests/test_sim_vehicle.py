@@ -5,7 +5,11 @@ from __future__ import annotations
 import itertools
 import math
 
+import numpy as np
 import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from zenomission.mission import Waypoint
 from zenomission.sim.vehicle import (
@@ -305,3 +309,44 @@ def test_nothing_is_flown_at_once_in_a_current_or_stopping_at_waypoints() -> Non
         for _ in range(600):
             v.advance(0.1)
             assert v.straight_steps(0.1) == 0
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.integers(0, 2**32 - 1),
+    st.booleans(),
+    st.booleans(),
+)
+def test_a_flight_in_still_water_strays_no_farther_than_the_wander_bound(
+    seed: int, stops: bool, steered: bool
+) -> None:
+    """The planner skips the model flight of a list whose line keeps this bound inside the
+    area (estimate.excursion_leg_m): any start (heading, speed up to 1.5 x the list's),
+    any model, legs of any length and angle."""
+    rng = np.random.default_rng(seed)
+    model = VehicleModel(
+        max_turn_rate_dps=float(rng.uniform(8, 45)),
+        max_accel_mps2=float(rng.uniform(0.08, 0.6)),
+        accept_radius_m=float(rng.uniform(0.2, 2.5)),
+        stop_at_waypoints=stops,
+    )
+    cruise = float(rng.uniform(0.2, 2.0))
+    count = int(rng.integers(1, 7))
+    pts = rng.uniform(-1.0, 1.0, (count, 2)) * float(rng.uniform(0.5, 80.0))
+    speeds = rng.uniform(0.3, 1.0, count) * cruise
+    v = Vehicle(_flat, 0.0, 0.0, yaw_rad=float(rng.uniform(-math.pi, math.pi)), model=model)
+    v.speed = float(rng.uniform(0.0, 1.5 * cruise))
+    fastest = max(v.speed, float(speeds.max()))
+    v.steer(
+        [Waypoint(a, b, speed_mps=s) for (a, b), s in zip(pts, speeds, strict=True)],
+        steered=steered,
+    )
+    track = []
+    for _ in range(60000):
+        if v.state is not State.RUNNING:
+            break
+        v.advance(0.1)
+        track.append((v.n, v.e))
+    line = shapely.LineString([(0.0, 0.0), *map(tuple, pts)])
+    strayed = float(shapely.distance(line, shapely.points(np.array(track))).max())
+    assert strayed <= model.wander_bound_m(fastest, 0.1) / 1.25

@@ -96,6 +96,11 @@ def excursion_leg_m(
     turn onto the list from where it is)."""
     if not len(points_local_m):
         return 0.0, 0
+    if current_mps[0] == 0.0 and current_mps[1] == 0.0:
+        fastest = max(start_speed_mps, *np.atleast_1d(np.asarray(speed_mps, dtype=float)))
+        wander_m = (model or VehicleModel()).wander_bound_m(float(fastest), STEP_S)
+        if _deep_inside(points_local_m, start_local_m, area, inset_m + wander_m):
+            return 0.0, 0  # what the flight would find: it never comes near the border
     return _excursion_m(
         tuple((float(a), float(b)) for a, b in points_local_m),
         (float(start_local_m[0]), float(start_local_m[1])),
@@ -109,6 +114,22 @@ def excursion_leg_m(
         bool(steered),
         float(inset_m),
     )
+
+
+def _deep_inside(
+    points_local_m: Sequence[tuple[float, float]],
+    start_local_m: tuple[float, float],
+    area: WorkArea,
+    depth_m: float,
+) -> bool:
+    """Whether the line from ``start_local_m`` through ``points_local_m`` (Local m) keeps
+    ``depth_m`` (m) inside ``area``'s border all along."""
+    zone = area.inner(depth_m)
+    if zone.is_empty:
+        return False
+    shapely.prepare(zone)
+    line = shapely.LineString([start_local_m, *points_local_m])
+    return bool(zone.contains(line))
 
 
 @functools.lru_cache(maxsize=256)

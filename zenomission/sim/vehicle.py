@@ -102,6 +102,19 @@ class VehicleModel:
     #: Comes to rest at every waypoint of a list that is not steered (ArduSub's AUTO).
     stop_at_waypoints: bool = False
 
+    def wander_bound_m(self, speed_mps: float, step_s: float) -> float:
+        """How far (m) the vehicle can stray, in still water, from the line through where
+        it starts and the waypoints it flies, moving at up to ``speed_mps`` (m/s) in steps
+        of ``step_s`` (s): two turning radii at the turn rate (a U-turn onto a leg), the
+        braking distance, the acceptance radius (a leg is started from anywhere within it
+        of its waypoint) and two steps' travel, with a quarter more and 0.2 m for what the
+        sum leaves out. Random flights stray at most about two thirds of the sum
+        (tests/test_sim_vehicle.py)."""
+        turn_m = speed_mps / math.radians(self.max_turn_rate_dps)
+        brake_m = speed_mps * speed_mps / (2.0 * self.max_accel_mps2)
+        step_m = 2.0 * speed_mps * step_s
+        return 1.25 * (2.0 * turn_m + brake_m + self.accept_radius_m + step_m) + 0.2
+
 
 def wrap_pi(angle_rad: float) -> float:
     """Angle wrapped to [-pi, pi)."""
