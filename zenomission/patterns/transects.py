@@ -175,7 +175,7 @@ def _sweeps(
     headings.update(h % math.pi for h in side_headings_rad)
     out = []
     for h in sorted(headings):
-        lines = sweep_lines(region, h, spacing_m)
+        lines = _lines(region, h, spacing_m)
         if not lines:
             continue
         variants = []
@@ -186,6 +186,16 @@ def _sweeps(
                 variants.append(_Sweep(boustrophedon(order, flip)))
         out.append(tuple(variants))
     return tuple(out)
+
+
+@functools.lru_cache(maxsize=4096)
+def _lines(region: Polygon, heading_rad: float, spacing_m: float) -> list[FloatArray]:
+    """:func:`sweep_lines`, remembered: the plain and the interleaved sweeps of a region
+    draw the same lines in every direction (read-only)."""
+    lines = sweep_lines(region, heading_rad, spacing_m)
+    for seg in lines:
+        seg.setflags(write=False)
+    return lines
 
 
 @functools.lru_cache(maxsize=64)
