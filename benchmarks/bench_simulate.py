@@ -8,6 +8,10 @@ simulated mission time, the wall time and their ratio, and the total. Two baseli
 are measured in the same run: the bare start-up (``zenomission --version``), which every
 command pays, and ``--stepping step`` (every check of the planner on every step, the
 reference that block stepping must equal byte for byte: checked here too).
+
+The package's bytecode is compiled first (``compileall``), as an installed package or
+any Python that may write its cache has it: where ``PYTHONDONTWRITEBYTECODE`` is set
+every process would otherwise compile each module it imports (about 0.07 s).
 """
 
 from __future__ import annotations
@@ -33,6 +37,11 @@ def wall(args: list[str]) -> float:
 
 def main() -> None:
     """Print one line per scenario and the totals."""
+    subprocess.run(
+        [sys.executable, "-m", "compileall", "-q", str(ROOT / "zenomission")],
+        check=True,
+        capture_output=True,
+    )
     startup = min(wall(["--version"]) for _ in range(3))
     print(f"start-up baseline (zenomission --version): {startup:.2f} s")
     total_sim = total_wall = total_step = 0.0
