@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import click
 import pytest
 
 from zenomission.bench.families import ALL_FAMILIES, write_suite
@@ -96,3 +97,12 @@ def test_an_unknown_stepping_is_refused(lake_suite: dict[str, tuple[Path, Path]]
     assert STEPPINGS == ("block", "step")
     with pytest.raises(ValueError, match="stepping 'leap'"):
         _run(lake_suite["round"], "robust", "leap")
+
+
+def test_simulate_offers_the_steppings_the_simulation_knows() -> None:
+    # The command lists them itself, so that its module loads without the simulation.
+    from zenomission.cli.simulate import command
+
+    option = next(p for p in command.params if p.name == "stepping")
+    assert isinstance(option.type, click.Choice)
+    assert tuple(option.type.choices) == STEPPINGS
