@@ -97,8 +97,8 @@ def excursion_leg_m(
     if not len(points_local_m):
         return 0.0, 0
     if current_mps[0] == 0.0 and current_mps[1] == 0.0:
-        fastest = max(start_speed_mps, *np.atleast_1d(np.asarray(speed_mps, dtype=float)))
-        wander_m = (model or VehicleModel()).wander_bound_m(float(fastest), STEP_S)
+        top = speed_mps if isinstance(speed_mps, int | float) else max(speed_mps)
+        wander_m = (model or VehicleModel()).wander_bound_m(max(start_speed_mps, top), STEP_S)
         if _deep_inside(points_local_m, start_local_m, area, inset_m + wander_m):
             return 0.0, 0  # what the flight would find: it never comes near the border
     return _excursion_m(

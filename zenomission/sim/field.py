@@ -231,8 +231,7 @@ class Field:
         z = coarse[np.ix_(near_r, near_c)]
         rep = np.ix_(rows[near_r], cols[near_c])
         away_m = np.hypot(n - n[rep], e - e[rep])
-        # The bound, widened for rounding (values are within 1e-9 percent of their floats).
-        exact = np.abs(z - level_pct) <= self.slope_bound_pct_per_m * away_m * (1 + 1e-6) + 1e-6
+        exact = np.abs(z - level_pct) <= _widened(self.slope_bound_pct_per_m * away_m)
         z[exact] = self.value(n[exact], e[exact], t_s)
         # Every side is now right; the corners of the cells the level crosses, exact too.
         cut = np.zeros((n.shape[0] - 1, n.shape[1] - 1), dtype=bool)
@@ -261,17 +260,22 @@ class Field:
         t = np.asarray(t_s, dtype=float)
         if len(n) < 2 * block:
             return self.value_track(n, e, t) >= level_pct
-        rep = representatives(len(n), block)
-        picked = np.unique(rep)
+        rep, picked = representatives(len(n), block)
         z = np.empty(len(n))
         z[picked] = self.value_track(n[picked], e[picked], t[picked])
         z = z[rep]
         away_m = np.hypot(n - n[rep], e - e[rep]) + math.hypot(*self.drift_ne_mps) * np.abs(
             t - t[rep]
         )
-        near = np.abs(z - level_pct) <= self.slope_bound_pct_per_m * away_m * (1 + 1e-6) + 1e-6
+        near = np.abs(z - level_pct) <= _widened(self.slope_bound_pct_per_m * away_m)
         z[near] = self.value_track(n[near], e[near], t[near])
         return z >= level_pct
+
+
+def _widened(bound_pct: FloatArray) -> FloatArray:
+    """A slope bound (percent) widened for rounding: values are within 1e-9 percent of
+    their floats."""
+    return bound_pct * (1 + 1e-6) + 1e-6
 
 
 def _every(size: int, block: int) -> np.ndarray:
@@ -286,8 +290,8 @@ def _nearest_of(picked: np.ndarray, size: int) -> np.ndarray:
     return np.where(idx - picked[k - 1] <= picked[k] - idx, k - 1, k)
 
 
-def representatives(size: int, block: int) -> np.ndarray:
-    """For each of ``size`` track points, the index of its representative: the nearest of
-    every ``block``-th point (and the last)."""
+def representatives(size: int, block: int) -> tuple[np.ndarray, np.ndarray]:
+    """For each of ``size`` track points, the index of its representative (the nearest of
+    every ``block``-th point and the last), and those representatives' indices."""
     picked = _every(size, block)
-    return picked[_nearest_of(picked, size)]
+    return picked[_nearest_of(picked, size)], picked

@@ -226,30 +226,26 @@ def max_intrusion(
     return worst
 
 
+def _nearest_in(tree: shapely.STRtree, pts_en_m: FloatArray) -> FloatArray:
+    """For each of ``pts_en_m`` ((M, 2) m), the distance (m) to the nearest of ``tree``."""
+    return tree.query_nearest(shapely.points(pts_en_m), return_distance=True, all_matches=False)[1]
+
+
 def _nearest_m(pts_en_m: FloatArray, track_en_m: FloatArray, block: int = 16) -> FloatArray:
     """For each of ``pts_en_m`` ((M, 2) m), the distance (m) to the nearest point of
     ``track_en_m`` (consecutive points of a track, (N, 2) m): the same floats as searching
     every point, searching only the stretches of the track that can hold a nearest one
     (a point no farther from ``pts_en_m`` than the farthest of their distances to every
     ``block``-th point of the track, give or take the way to that point)."""
-    rep = representatives(len(track_en_m), block)
-    picked = np.unique(rep)
-    if len(track_en_m) < 2 * block or len(pts_en_m) == 0:
-        keep = np.arange(len(track_en_m))
-    else:
-        coarse = shapely.STRtree(shapely.points(track_en_m[picked]))
-        _, upper = coarse.query_nearest(
-            shapely.points(pts_en_m), return_distance=True, all_matches=False
-        )
-        near_pts = shapely.STRtree(shapely.points(pts_en_m))
+    keep = np.arange(len(track_en_m))
+    if len(track_en_m) >= 2 * block and len(pts_en_m):
+        rep, picked = representatives(len(track_en_m), block)
+        upper = _nearest_in(shapely.STRtree(shapely.points(track_en_m[picked])), pts_en_m)
         d = np.empty(len(track_en_m))
-        d[picked] = near_pts.query_nearest(
-            shapely.points(track_en_m[picked]), return_distance=True, all_matches=False
-        )[1]
+        d[picked] = _nearest_in(shapely.STRtree(shapely.points(pts_en_m)), track_en_m[picked])
         away = np.hypot(*(track_en_m - track_en_m[rep]).T) * (1 + 1e-9) + 1e-9
         keep = np.flatnonzero(d[rep] - away <= float(upper.max()))
-    tree = shapely.STRtree(shapely.points(track_en_m[keep]))
-    return tree.query_nearest(shapely.points(pts_en_m), return_distance=True, all_matches=False)[1]
+    return _nearest_in(shapely.STRtree(shapely.points(track_en_m[keep])), pts_en_m)
 
 
 def _farthest_m(to_en_m: FloatArray, track_en_m: FloatArray, block: int = 16) -> float:
@@ -258,21 +254,16 @@ def _farthest_m(to_en_m: FloatArray, track_en_m: FloatArray, block: int = 16) ->
     measured at every ``block``-th point, then at the points that could be farther (a
     point is no farther than its representative's distance plus the way between them)."""
     tree = shapely.STRtree(shapely.points(to_en_m))
-
-    def nearest_m(pts: FloatArray) -> FloatArray:
-        return tree.query_nearest(shapely.points(pts), return_distance=True, all_matches=False)[1]
-
     if len(track_en_m) < 2 * block:
-        return float(nearest_m(track_en_m).max())
-    rep = representatives(len(track_en_m), block)
-    picked = np.unique(rep)
+        return float(_nearest_in(tree, track_en_m).max())
+    rep, picked = representatives(len(track_en_m), block)
     d = np.full(len(track_en_m), -np.inf)
-    d[picked] = nearest_m(track_en_m[picked])
+    d[picked] = _nearest_in(tree, track_en_m[picked])
     best = float(d[picked].max())
     bound = d[rep] + np.hypot(*(track_en_m - track_en_m[rep]).T) * (1 + 1e-9) + 1e-9
     maybe = np.flatnonzero((bound >= best) & np.isneginf(d))
     if len(maybe):
-        best = max(best, float(nearest_m(track_en_m[maybe]).max()))
+        best = max(best, float(_nearest_in(tree, track_en_m[maybe]).max()))
     return best
 
 
