@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import lru_cache
+from typing import TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -29,7 +30,8 @@ WGS84_A_M = 6378137.0
 WGS84_F = 1 / 298.257223563
 GEOD = Geod(ellps="WGS84")
 
-FloatArray = NDArray[np.float64]
+#: An explicit alias: to a build without numpy (see setup.py) it is Any, not an error.
+FloatArray: TypeAlias = NDArray[np.float64]
 
 
 @lru_cache(maxsize=64)
@@ -193,27 +195,28 @@ FLAT_ERROR_M = 0.001
 _MEAN_RADIUS_M = 6371008.8
 
 
-@dataclass(frozen=True)
 class FastFrame:
     """Scalar float conversions for the simulation's inner loop (pyproj, no numpy arrays).
 
     Same frames as :class:`LocalFrame`, about ten times faster per point than the
-    array functions; used for one position at a time at 10 Hz.
+    array functions; used for one position at a time at 10 Hz. Everything it needs is
+    worked out when it is made (no cached properties: a class compiled by mypyc has no
+    instance dictionary to cache them in, see setup.py).
     """
 
-    frame: LocalFrame
-
-    @cached_property
-    def _transformer(self) -> Transformer:
-        """The pipeline geodetic -> ENU at the frame's origin, looked up once."""
-        return _topocentric(*self.frame.origin_ll_deg, 0.0)
-
-    @cached_property
-    def _rotation(self) -> tuple[float, float, float, float]:
-        """cos, sin of the Local axes' angle and the Local offset (m)."""
-        off = self.frame.offset_local_m
-        alpha = self.frame.alpha_rad
-        return math.cos(alpha), math.sin(alpha), off[0], off[1]
+    def __init__(self, frame: LocalFrame) -> None:
+        self.frame = frame
+        #: The pipeline geodetic -> ENU at the frame's origin, looked up once.
+        self._transformer: Transformer = _topocentric(*frame.origin_ll_deg, 0.0)
+        off = frame.offset_local_m
+        #: cos, sin of the Local axes' angle and the Local offset (m).
+        self._rotation: tuple[float, float, float, float] = (
+            math.cos(frame.alpha_rad),
+            math.sin(frame.alpha_rad),
+            off[0],
+            off[1],
+        )
+        self._flat = self._flat_coefficients()
 
     def ll2ned(self, lat_deg: float, lon_deg: float) -> tuple[float, float]:
         """Geodetic (deg) -> NED north, east (m) on the ellipsoid surface."""
@@ -229,8 +232,7 @@ class FastFrame:
         )
         return lat, (lon + 180.0) % 360.0 - 180.0
 
-    @cached_property
-    def _flat(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    def _flat_coefficients(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """Second-order Taylor coefficients of :meth:`ned2ll` at the origin, from pyproj
         (central differences over FLAT_STEP_M): (lat0, d/dn, d/de, d2/dn2, d2/dnde,
         d2/de2) for latitude and the same for longitude, deg and deg per metre powers."""
