@@ -13,6 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LineString, Point, Polygon
+from shapely.geometry.base import BaseGeometry
 
 from conftest import ROOT, bench_summary
 from zenomission.params import Params
@@ -221,8 +222,17 @@ def test_standing_inside_the_patch_at_1_m_s_the_vehicle_backs_out(tmp_path: Path
     assert doc["score"]["max_intrusion_m"] <= 1.0, doc["score"]
 
 
-def _planner(lake: Params, pos: tuple[float, float]) -> Planner:
-    planner = Planner(lake, RobustTracker(), quiet(), lambda t, s: None)
+class _LoopOnly(RobustTracker):
+    """The tracker, its estimate never replaced on the way round: the loop only."""
+
+    def _replace_due(self, planner: Planner, law: tuple[float, float, float]) -> bool:
+        return False
+
+
+def _planner(
+    lake: Params, pos: tuple[float, float], tracker: RobustTracker | None = None
+) -> Planner:
+    planner = Planner(lake, tracker or RobustTracker(), quiet(), lambda t, s: None)
     planner.pos_local = pos
     planner.t_s = 100.0
     return planner
@@ -307,11 +317,10 @@ def test_turning_on_the_spot_with_a_noisy_position_closes_no_loop(lake: Params) 
     from zenomission.nav import NavStatus
     from zenomission.planning.planner import Finished
 
-    planner = _planner(lake, (40.0, 40.0))
+    planner = _planner(lake, (40.0, 40.0), _LoopOnly())
     tracker = planner.tracker
     assert isinstance(tracker, RobustTracker)
     tracker.start, tracker.start_t = (40.0, 40.0), 100.0
-    tracker._replace_due = lambda planner, law: False  # type: ignore[method-assign]  # the loop only
     level = tracker._level(planner)
     rng = np.random.default_rng(3)
     for k in range(160):  # 80 s, two full turns
@@ -330,10 +339,9 @@ def test_a_vehicle_that_reports_no_speed_still_closes_its_loop(lake: Params) -> 
     from zenomission.nav import NavStatus
     from zenomission.planning.planner import Finished
 
-    planner = _planner(lake, (40.0, 40.0))
+    planner = _planner(lake, (40.0, 40.0), _LoopOnly())
     tracker = planner.tracker
     assert isinstance(tracker, RobustTracker)
-    tracker._replace_due = lambda planner, law: False  # type: ignore[method-assign]  # the loop only
     level = tracker._level(planner)
     centre_n, centre_e = planner.fast.local2ned(40.0, 40.0)
     radius, speed = 6.0, 0.5
@@ -388,11 +396,10 @@ def test_a_spin_off_the_level_closes_no_loop_and_is_not_counted(lake: Params) ->
     from zenomission.planning.planner import Finished
 
     events: list[str] = []
-    planner = Planner(lake, RobustTracker(), quiet(), lambda t, s: events.append(s))
+    planner = Planner(lake, _LoopOnly(), quiet(), lambda t, s: events.append(s))
     planner.pos_local, planner.t_s = (40.0, 40.0), 100.0
     tracker = planner.tracker
     assert isinstance(tracker, RobustTracker)
-    tracker._replace_due = lambda planner, law: False  # type: ignore[method-assign]  # the loop only
     tracker.lost_s = 1e9  # the spin's low readings alone must not end the circumnavigation
     level = tracker._level(planner)
     centre_n, centre_e = planner.fast.local2ned(40.0, 40.0)
@@ -628,17 +635,18 @@ def test_the_way_home_looks_as_far_ahead_for_a_drifting_patch_as_the_budget_does
         Point(*(centre + 10.0)).buffer(3.0), 0.0, 100.0, True, 50.0, (0.01, 0.0), 8.0
     )
     against = dataclasses.replace(lake, max_current_mps=0.3)
-    for params, speed in ((lake, lake.speed_mps), (against, lake.speed_mps - 0.3)):
-        planner = _planner(params, start)
-        planner.patch_estimates.append(est)
-        asked: list[float] = []
-        drifted = planner.drifted_patches
+    asked: list[float] = []
 
-        def spy(ahead_s: float = 0.0, drifted=drifted, asked=asked) -> object:  # type: ignore[no-untyped-def]
+    class Spied(Planner):
+        def drifted_patches(self, ahead_s: float = 0.0) -> BaseGeometry:
             asked.append(ahead_s)
-            return drifted(ahead_s)
+            return super().drifted_patches(ahead_s)
 
-        planner.drifted_patches = spy  # type: ignore[method-assign]
+    for params, speed in ((lake, lake.speed_mps), (against, lake.speed_mps - 0.3)):
+        planner = Spied(params, RobustTracker(), quiet(), lambda t, s: None)
+        planner.pos_local, planner.t_s = start, 100.0
+        planner.patch_estimates.append(est)
+        asked.clear()
         planner.safe_return()
         assert asked == [RETURN_DETOUR * math.dist(start, rec) / speed]
 

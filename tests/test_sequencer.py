@@ -9,10 +9,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from zenomission.errors import CommandRefused
 from zenomission.mission import Waypoint
 from zenomission.planning.sequencer import Sequencer
 from zenomission.sim.link import LinkModel, SimLink
-from zenomission.sim.vehicle import CommandRefused, State, Vehicle
+from zenomission.sim.vehicle import State, Vehicle
 
 
 def _flat(lat: float, lon: float) -> tuple[float, float]:
@@ -173,7 +174,7 @@ class _Locked(Vehicle):
 
 def test_a_vehicle_that_follows_no_command_is_given_up_quoting_it() -> None:
     rig = Rig(vehicle=_Locked(_flat, 0.0, 0.0))
-    rig.link.last_said = "vehicle locked by its operator"  # type: ignore[attr-defined]
+    rig.link.last_said = "vehicle locked by its operator"
     rig.seq.replace(waypoints((0.0, 10.0)))
     rig.run(120.0, until=lambda: rig.seq.failure is not None)
     assert rig.seq.failure is not None

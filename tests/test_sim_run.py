@@ -69,21 +69,23 @@ def test_near_the_budgets_end_the_way_home_is_routed_and_the_longer_counts(lake:
         def replace(self, waypoints: object, steer: bool = False) -> None:
             sent.append(waypoints)
 
-    params = dataclasses.replace(lake, max_mission_s=1000.0)
-    planner = Planner(params, RobustTracker(), cast(Any, Recorder()), lambda t, s: None)
-    home = np.array(planner._recovery_local)
-    into_area = np.array(planner.area.polygon.centroid.coords[0]) - home
-    planner.pos_local = tuple(home + 30.0 * into_area / np.hypot(*into_area))
     # Crude: 1.4 x 30 m at 0.5 m/s, plus 30 s: 114 s. Routed: 120 m out and 150 m back,
     # 540 s, plus 30 s of reserve and 30 s until the next routing.
     routed: list[tuple[float, bool]] = []
 
-    def the_long_way(quiet: bool = False) -> list[tuple[float, float]]:
-        routed.append((planner.t_s, quiet))
-        far = home + 150.0 * into_area / np.hypot(*into_area)
-        return [(float(far[0]), float(far[1])), (float(home[0]), float(home[1]))]
+    class TheLongWay(Planner):
+        def home_points(self, quiet: bool = False) -> list[tuple[float, float]]:
+            routed.append((self.t_s, quiet))
+            home = np.array(self._recovery_local)
+            into_area = np.array(self.area.polygon.centroid.coords[0]) - home
+            far = home + 150.0 * into_area / np.hypot(*into_area)
+            return [(float(far[0]), float(far[1])), (float(home[0]), float(home[1]))]
 
-    planner.home_points = the_long_way  # type: ignore[method-assign]
+    params = dataclasses.replace(lake, max_mission_s=1000.0)
+    planner = TheLongWay(params, RobustTracker(), cast(Any, Recorder()), lambda t, s: None)
+    home = np.array(planner._recovery_local)
+    into_area = np.array(planner.area.polygon.centroid.coords[0]) - home
+    planner.pos_local = tuple(home + 30.0 * into_area / np.hypot(*into_area))
     planner.t_s = 500.0  # 500 + 4 x 114 s is before the end: not routed
     planner._check_budget()
     assert not routed and planner.cut_short is None

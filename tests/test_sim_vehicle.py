@@ -11,12 +11,12 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from zenomission.errors import CommandRefused
 from zenomission.mission import Waypoint
 from zenomission.sim.vehicle import (
     GUIDED_ACCEL_FACTOR,
     STOP_RADIUS_M,
     TRANSITIONS,
-    CommandRefused,
     State,
     Vehicle,
     VehicleModel,

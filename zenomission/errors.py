@@ -6,6 +6,11 @@ message and exit status 1. Anything else escaping is a bug.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from zenomission.sim.vehicle import State
+
 
 class ZenoError(Exception):
     """Base of every error zenomission raises on purpose (bad input, refused action)."""
@@ -21,6 +26,18 @@ class OutputExistsError(ZenoError):
 
 class PlanningError(ZenoError):
     """No mission can be built from the given inputs; the message says why."""
+
+
+class CommandRefused(ZenoError):
+    """A mission-manager command that is not legal in the vehicle's current state.
+
+    Here, not in ``sim/vehicle.py`` where it is raised: no exception class is defined in a
+    module compiled by mypyc (see ``zenomission/native.py``)."""
+
+    def __init__(self, command: str, state: State) -> None:
+        super().__init__(f"{command} refused in state {state.value}")
+        self.command = command
+        self.state = state
 
 
 class Terminated(KeyboardInterrupt):

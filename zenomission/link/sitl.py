@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 from shapely.geometry import Point, Polygon
 
+from zenomission.errors import CommandRefused
 from zenomission.link.mav import (
     CUSTOM_MODES,
     FENCE,
@@ -54,7 +55,7 @@ from zenomission.params import Params
 from zenomission.sim.autopilot import GUIDED_AHEAD_S, GUIDED_TIMEOUT_S
 from zenomission.sim.clock import StubClock
 from zenomission.sim.scenario import Scenario, nav_error_claim_m
-from zenomission.sim.vehicle import CommandRefused, State
+from zenomission.sim.vehicle import State
 
 #: The vehicle re-requests a mission item after this long (s of the vehicle's time), then
 #: RETRY_S, and never sooner than WALL_RETRY_S of wall time (a ground station answers in

@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from mypy_extensions import mypyc_attr
 from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
@@ -21,6 +22,8 @@ from zenomission.patterns.backup import backup
 from zenomission.planning.planner import Finished, Fly, Lost, Planner, Step
 
 
+# A tracker is what a user extends: subclasses written in plain Python (see setup.py).
+@mypyc_attr(allow_interpreted_subclasses=True)
 @dataclass
 class BackupTracker:
     """Fly the backup rectangle round the patch estimated at detection."""

@@ -26,6 +26,7 @@ from typing import Protocol
 import numpy as np
 import shapely
 import shapely.affinity
+from mypy_extensions import mypyc_attr
 from shapely.geometry import LineString, MultiPoint, Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import unary_union
@@ -232,6 +233,8 @@ class Outcome:
     notes: list[str] = field(default_factory=list)
 
 
+# Tests stand in for a part of it (the way home, the patches' drift) in a subclass.
+@mypyc_attr(allow_interpreted_subclasses=True)
 class Planner:
     """The online planner for one vehicle. Feed it :meth:`on_nav`, :meth:`on_reading`, :meth:`tick`."""
 

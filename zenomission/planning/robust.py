@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
+from mypy_extensions import mypyc_attr
 from shapely.geometry import LineString, MultiPoint, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import nearest_points, split, unary_union
@@ -164,6 +165,8 @@ BACK_OUT_MIN_M = 0.5
 BACK_OUT_MAX_M = 5.0
 
 
+# A tracker is what a user extends: subclasses written in plain Python (see setup.py).
+@mypyc_attr(allow_interpreted_subclasses=True)
 @dataclass
 class RobustTracker:
     """Sliding-mode contour following with border turn-back (see the module docstring)."""

@@ -31,6 +31,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from mypy_extensions import mypyc_attr
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
@@ -156,6 +157,8 @@ def heading_change_rad(yaws_rad: list[float]) -> float:
     return total
 
 
+# A tracker is what a user extends: subclasses written in plain Python (see setup.py).
+@mypyc_attr(allow_interpreted_subclasses=True)
 @dataclass
 class SeedTracker:
     """The report's Algorithm 2 as a tracker strategy."""

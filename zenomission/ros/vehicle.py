@@ -18,13 +18,13 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from zenomission.errors import CommandRefused
 from zenomission.params import Params
 from zenomission.ros import topics
 from zenomission.ros.env import start_node
 from zenomission.ros.messages import marta_msgs
 from zenomission.sim.clock import StubClock
 from zenomission.sim.scenario import Scenario
-from zenomission.sim.vehicle import CommandRefused
 
 
 def serve(

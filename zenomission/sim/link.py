@@ -25,8 +25,9 @@ from typing import Any
 
 import numpy as np
 
+from zenomission.errors import CommandRefused
 from zenomission.mission import Waypoint
-from zenomission.sim.vehicle import CommandRefused, Vehicle
+from zenomission.sim.vehicle import Vehicle
 
 #: The state is reported at this period (s) besides every change.
 REPORT_PERIOD_S = 1.0
@@ -98,6 +99,9 @@ class SimLink:
         self._seq = 0
         self._next_report = 0.0
         self._busy_until = -float("inf")
+        #: The vehicle's last words (a GCS link's STATUSTEXT, which the sequencer quotes
+        #: when it gives up on the vehicle); the simulated vehicle says none of its own.
+        self.last_said: str | None = None
         previous = vehicle.on_state
 
         def changed(old: Any, new: Any) -> None:

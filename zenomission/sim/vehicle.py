@@ -39,8 +39,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from mypy_extensions import mypyc_attr
 
-from zenomission.errors import ZenoError
+from zenomission.errors import CommandRefused
 from zenomission.geo import FloatArray
 from zenomission.mission import Waypoint
 
@@ -53,15 +54,6 @@ class State(enum.Enum):
     RUNNING = "RUNNING"
     PAUSED = "PAUSED"
     COMPLETED = "COMPLETED"
-
-
-class CommandRefused(ZenoError):
-    """A mission-manager command that is not legal in the current state."""
-
-    def __init__(self, command: str, state: State) -> None:
-        super().__init__(f"{command} refused in state {state.value}")
-        self.command = command
-        self.state = state
 
 
 #: command -> {state it is legal in: state it leads to}
@@ -126,6 +118,8 @@ def wrap_pi(angle_rad: float) -> float:
 STRAIGHT_ERR_RAD = 1e-11
 
 
+# Tests and users make vehicles that refuse or misbehave by subclassing it (see setup.py).
+@mypyc_attr(allow_interpreted_subclasses=True)
 class Vehicle:
     """The stub: mission manager + unicycle in NED metres at the work area's origin.
 
