@@ -51,7 +51,14 @@ class LazyGroup(click.Group):
     cls=LazyGroup,
     context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100},
 )
-@click.version_option(__version__, "--version", prog_name="zenomission")
+@click.option(
+    "--version",
+    is_flag=True,
+    expose_value=False,
+    is_eager=True,
+    callback=lambda ctx, _param, value: _print_version(ctx, value),
+    help="Show the version (and whether the inner loop is compiled) and exit.",
+)
 def cli() -> None:
     """Plan, check and export pollutant-patch missions for small AUVs and USVs.
 
@@ -60,6 +67,16 @@ def cli() -> None:
       zenomission validate templates/laghetti_campo.yaml
       zenomission plan templates/laghetti_campo.yaml --start 43.70600,10.47500 -o plan.waypoints
     """
+
+
+def _print_version(ctx: click.Context, value: bool) -> None:
+    """``--version``: the version and what of the simulation's inner loop runs compiled."""
+    if not value or ctx.resilient_parsing:
+        return
+    from zenomission.native import describe
+
+    click.echo(f"zenomission {__version__} ({describe()})")
+    ctx.exit()
 
 
 def main() -> None:

@@ -1,0 +1,111 @@
+"""Which modules of this install run compiled, and a plain-Python copy to compare with.
+
+``setup.py`` compiles :data:`COMPILED` with mypyc: the modules a simulated step runs
+through. They are compiled from the same source, so a compiled and a plain install give
+the same logs byte for byte (``tests/test_native.py`` runs both and compares); the
+compiled one runs a mission about 1.7 x faster. This module imports nothing but the
+standard library: ``setup.py`` reads the list from it before anything is built.
+
+What a compiled module must not do (``tests/test_native.py`` checks the first two):
+
+* define an exception class: a compiled subclass of our plain-Python ``ZenoError``
+  crashed the garbage collector (they live in ``errors.py``);
+* keep a ``functools.cached_property``: a compiled class has no instance dictionary to
+  cache it in, so it is worked out again on every read (``FastFrame`` computes its
+  coefficients when it is made);
+* have its methods replaced on an instance, or be given attributes its class does not
+  declare: subclass it instead (the classes meant for it are marked
+  ``@mypyc_attr(allow_interpreted_subclasses=True)``).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import shutil
+from importlib.machinery import EXTENSION_SUFFIXES
+from pathlib import Path
+
+#: The package's modules compiled by setup.py (dotted names).
+COMPILED = (
+    "zenomission.estimate",
+    "zenomission.geo",
+    "zenomission.nav",
+    "zenomission.perception.maps",
+    "zenomission.perception.position",
+    "zenomission.planning.backup_tracker",
+    "zenomission.planning.command",
+    "zenomission.planning.guard",
+    "zenomission.planning.launch",
+    "zenomission.planning.planner",
+    "zenomission.planning.robust",
+    "zenomission.planning.seed",
+    "zenomission.planning.sequencer",
+    "zenomission.planning.steering",
+    "zenomission.sim.link",
+    "zenomission.sim.run",
+    "zenomission.sim.sensor",
+    "zenomission.sim.vehicle",
+)
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+def source_paths() -> list[str]:
+    """The source files of :data:`COMPILED`, relative to the project root (as setup.py
+    passes them to mypyc)."""
+    return [name.replace(".", "/") + ".py" for name in COMPILED]
+
+
+def compiled_modules() -> list[str]:
+    """The modules of :data:`COMPILED` that this install imports as compiled extensions
+    (none for a plain-Python install: ``ZENOMISSION_PURE=1``, or no C compiler)."""
+    out = []
+    for name in COMPILED:
+        spec = importlib.util.find_spec(name)
+        origin = spec.origin if spec is not None else None
+        if origin and origin.endswith(tuple(EXTENSION_SUFFIXES)):
+            out.append(name)
+    return out
+
+
+def stale_modules() -> list[str]:
+    """The compiled modules of a source checkout whose source has changed since they were
+    compiled (an editable install after an edit: Python imports the compiled module, not
+    the edited source, until ``pip install -e .`` runs again)."""
+    if not (PACKAGE_DIR.parent / "setup.py").is_file():
+        return []  # installed from a wheel: no source to have been edited
+    out = []
+    for name in compiled_modules():
+        spec = importlib.util.find_spec(name)
+        assert spec is not None and spec.origin is not None
+        source = PACKAGE_DIR.parent / (name.replace(".", "/") + ".py")
+        if source.is_file() and source.stat().st_mtime > Path(spec.origin).stat().st_mtime:
+            out.append(name)
+    return out
+
+
+def describe() -> str:
+    """One line for ``--version`` and the benchmarks: what of the inner loop is compiled."""
+    done = compiled_modules()
+    if not done:
+        return "plain Python"
+    if len(done) == len(COMPILED):
+        line = f"inner loop compiled with mypyc: {len(done)} modules"
+    else:
+        line = f"inner loop partly compiled with mypyc: {len(done)} of {len(COMPILED)} modules"
+    stale = stale_modules()
+    if stale:
+        line += f"; edited since compiled, rebuild with pip install -e .: {', '.join(stale)}"
+    return line
+
+
+def plain_copy(dest: Path) -> Path:
+    """Copy the package's Python sources (no compiled extensions, no bytecode) into
+    ``dest``/zenomission and return ``dest``: put it first on ``PYTHONPATH`` to run the
+    same version as plain Python."""
+    shutil.copytree(
+        PACKAGE_DIR,
+        dest / "zenomission",
+        ignore=shutil.ignore_patterns("*.so", "*.pyd", "__pycache__"),
+    )
+    return dest
