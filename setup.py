@@ -5,7 +5,8 @@ modules. They are the modules a simulated step runs through (the vehicle, the se
 the link, the planner and its trackers, the position filter, the maps, the fast frame:
 ``zenomission.native.COMPILED``).
 mypyc compiles them from the same typed source: same floats, same logs, byte for byte.
-A mission runs about 1.5 x faster (benchmarks/bench_simulate.py says by how much).
+The simulation runs about 1.4 x faster, a whole run with its scoring 1.2-1.4 x
+(benchmarks/bench_simulate.py measures both builds).
 
 ``ZENOMISSION_PURE=1 pip install ...`` installs plain Python (to step through the
 inner loop in a debugger, or to compare). A build that finds no C compiler falls back

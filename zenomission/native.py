@@ -3,8 +3,9 @@
 ``setup.py`` compiles :data:`COMPILED` with mypyc: the modules a simulated step runs
 through. They are compiled from the same source, so a compiled and a plain install give
 the same logs byte for byte (``tests/test_native.py`` runs both and compares); the
-compiled one runs a mission about 1.7 x faster. This module imports nothing but the
-standard library: ``setup.py`` reads the list from it before anything is built.
+compiled one runs the simulation about 1.4 x faster (a whole run, scoring included,
+1.2-1.4 x). This module imports nothing but the standard library: ``setup.py`` reads the
+list from it before anything is built.
 
 What a compiled module must not do (``tests/test_native.py`` checks the first two):
 
