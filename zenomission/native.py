@@ -57,44 +57,50 @@ def source_paths() -> list[str]:
     return [name.replace(".", "/") + ".py" for name in COMPILED]
 
 
-def compiled_modules() -> list[str]:
-    """The modules of :data:`COMPILED` that this install imports as compiled extensions
-    (none for a plain-Python install: ``ZENOMISSION_PURE=1``, or no C compiler)."""
-    out = []
+def _compiled_origins() -> dict[str, Path]:
+    """The modules of :data:`COMPILED` this install imports as compiled extensions, each
+    with the extension's path."""
+    out = {}
     for name in COMPILED:
         spec = importlib.util.find_spec(name)
         origin = spec.origin if spec is not None else None
         if origin and origin.endswith(tuple(EXTENSION_SUFFIXES)):
-            out.append(name)
+            out[name] = Path(origin)
     return out
 
 
-def stale_modules() -> list[str]:
+def compiled_modules() -> list[str]:
+    """The modules of :data:`COMPILED` that this install imports as compiled extensions
+    (none for a plain-Python install: ``ZENOMISSION_PURE=1``, or no C compiler)."""
+    return list(_compiled_origins())
+
+
+def stale_modules(origins: dict[str, Path] | None = None) -> list[str]:
     """The compiled modules of a source checkout whose source has changed since they were
     compiled (an editable install after an edit: Python imports the compiled module, not
-    the edited source, until ``pip install -e .`` runs again)."""
+    the edited source, until ``pip install -e .`` runs again). ``origins``: what
+    :func:`_compiled_origins` returns, if already looked up."""
     if not (PACKAGE_DIR.parent / "setup.py").is_file():
         return []  # installed from a wheel: no source to have been edited
     out = []
-    for name in compiled_modules():
-        spec = importlib.util.find_spec(name)
-        assert spec is not None and spec.origin is not None
+    for name, built in (_compiled_origins() if origins is None else origins).items():
         source = PACKAGE_DIR.parent / (name.replace(".", "/") + ".py")
-        if source.is_file() and source.stat().st_mtime > Path(spec.origin).stat().st_mtime:
+        if source.is_file() and source.stat().st_mtime > built.stat().st_mtime:
             out.append(name)
     return out
 
 
 def describe() -> str:
     """One line for ``--version`` and the benchmarks: what of the inner loop is compiled."""
-    done = compiled_modules()
+    origins = _compiled_origins()
+    done = list(origins)
     if not done:
         return "plain Python"
     if len(done) == len(COMPILED):
         line = f"inner loop compiled with mypyc: {len(done)} modules"
     else:
         line = f"inner loop partly compiled with mypyc: {len(done)} of {len(COMPILED)} modules"
-    stale = stale_modules()
+    stale = stale_modules(origins)
     if stale:
         line += f"; edited since compiled, rebuild with pip install -e .: {', '.join(stale)}"
     return line
