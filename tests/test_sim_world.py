@@ -323,7 +323,7 @@ def test_a_grid_drawn_for_a_level_gives_the_same_contours_as_the_whole_field(
     xs = np.arange(-30.0, 30.0, step)
     ys = np.arange(-25.0, 35.0, step)
     aa, bb = np.meshgrid(xs, ys)
-    n0, e0 = world._edges[0][0][:2]
+    n0, e0 = world.polygons[0][0].exterior.coords[0]
     nn = n0 + aa * math.cos(angle) - bb * math.sin(angle)  # a rotated grid, as Local's
     ee = e0 + aa * math.sin(angle) + bb * math.cos(angle)
     full = world.value(nn, ee, t)
@@ -341,7 +341,7 @@ def test_a_grid_drawn_for_a_level_skips_the_water_far_from_it() -> None:
     world = _blob_and_c(_small(), (0.0, 0.0, 0.0, 1.0, 0.0))  # the C alone (no blob)
     xs = np.arange(-40.0, 40.0, 0.25)
     nn, ee = np.meshgrid(xs, xs)
-    n0, e0 = world._edges[0][0][:2]
+    n0, e0 = world.polygons[0][0].exterior.coords[0]
     full = world.value(nn + n0, ee + e0)
     fast = world.value_for_level(nn + n0, ee + e0, 0.0, 50.0)
     # Most of the grid is only on its side of the level, not worked out.
@@ -361,7 +361,7 @@ def test_a_track_is_at_or_above_a_level_where_the_whole_field_says(
 ) -> None:
     world = _blob_and_c(_small(), blob)
     rng = np.random.default_rng(seed)
-    n0, e0 = world._edges[0][0][:2]
+    n0, e0 = world.polygons[0][0].exterior.coords[0]
     steps = rng.normal(0.0, 0.3, (3000, 2))  # a wandering track, 0.1 s apart
     n = n0 - 10 + np.cumsum(steps[:, 0])
     e = e0 - 10 + np.cumsum(steps[:, 1])

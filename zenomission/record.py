@@ -21,7 +21,7 @@ import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TextIO
+from typing import Any, TextIO
 
 import numpy as np
 
@@ -29,11 +29,9 @@ from zenomission.errors import InputError, OutputExistsError
 from zenomission.fileio import move_into_place
 from zenomission.geo import ned2geodetic
 from zenomission.params import Params
-
-if TYPE_CHECKING:
-    from zenomission.planning.planner import Planner
-    from zenomission.sim.field import Field
-    from zenomission.sim.scenario import Scenario
+from zenomission.planning.planner import Planner
+from zenomission.sim.field import Field
+from zenomission.sim.scenario import Scenario
 
 #: Earth's mean radius (m), to put a NED point back on the ellipsoid's surface.
 _MEAN_RADIUS_M = 6371008.8
@@ -69,9 +67,10 @@ class RunResult:
     #: Why the run ended before its mission did (a time limit, a refusing vehicle, a
     #: pilot taking over...); None for a mission flown to its end.
     stopped: str | None = None
-    _arrays: tuple[int, np.ndarray, np.ndarray, np.ndarray] | None = field(
-        default=None, init=False, repr=False, compare=False
-    )
+
+    def __post_init__(self) -> None:
+        # Not a dataclass field: compiled, a field with init=False would not get its default.
+        self._arrays: tuple[int, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The records' ``t`` (s), ``n`` and ``e`` (NED m) as read-only numpy arrays, made

@@ -21,36 +21,8 @@ from numpy.typing import ArrayLike
 from shapely.geometry import LinearRing, Polygon
 
 from zenomission.geo import FastFrame, FloatArray
+from zenomission.sim.pointfield import PointField, polygon_edges
 from zenomission.sim.scenario import Scenario
-
-#: A polygon's edges for :func:`_signed_distance`: (north, east) of each edge's start (m),
-#: its vector to the next vertex (m), and its squared length (m2, at least 1e-12).
-Edges = tuple[tuple[float, float, float, float, float], ...]
-
-
-def _signed_distance(edges: Edges, n_m: float, e_m: float) -> float:
-    """Distance (m) from NED (n, e) to a polygon's boundary, negative inside (even-odd rule).
-
-    The scalar path, run on every reading: plain floats over the edges, which for a
-    patch's tens of edges costs less than numpy's per-call overhead or shapely's per-point
-    objects."""
-    best = math.inf
-    inside = False
-    for a0, a1, d0, d1, seg2 in edges:
-        rel_n = n_m - a0
-        rel_e = e_m - a1
-        u = (rel_n * d0 + rel_e * d1) / seg2
-        u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
-        x = rel_n - u * d0
-        y = rel_e - u * d1
-        q = x * x + y * y
-        if q < best:
-            best = q
-        # Edges crossing the line n = n_m to the east of the point.
-        if (a0 > n_m) != (a0 + d0 > n_m) and a1 + (n_m - a0) / d0 * d1 > e_m:
-            inside = not inside
-    dist = math.sqrt(best)
-    return -dist if inside else dist
 
 
 def _prepared(vertices_ne_m: list[tuple[float, float]]) -> tuple[Polygon, LinearRing]:
@@ -125,27 +97,15 @@ class Field:
         return np.minimum(total, 100.0)
 
     def value_at(self, n_m: float, e_m: float, t_s: float = 0.0) -> float:
-        """Concentration (percent) at one NED point: the scalar fast path of :meth:`value`."""
-        total = 0.0
-        dn0, de0 = self.drift_ne_mps[0] * t_s, self.drift_ne_mps[1] * t_s
-        for cn, ce, ch, sh, s1, s2, peak in self._blobs:
-            dn = n_m - cn - dn0
-            de = e_m - ce - de0
-            u = (dn * ch + de * sh) / s1
-            v = (-dn * sh + de * ch) / s2
-            q = u * u + v * v
-            if q < 200.0:  # exp(-100) is nothing
-                total += peak * math.exp(-0.5 * q)
-        for k, (_, _, peak, falloff) in enumerate(self.polygons):
-            d = _signed_distance(self._edges[k], n_m - dn0, e_m - de0)
-            total += peak / (1.0 + math.exp(max(-50.0, min(50.0, d / falloff))))
-        return float(min(total, 100.0))
+        """Concentration (percent) at one NED point: the scalar fast path of :meth:`value`
+        (:attr:`point`'s)."""
+        return self.point.value_at(n_m, e_m, t_s)
 
     @cached_property
-    def _blobs(self) -> list[tuple[float, float, float, float, float, float, float]]:
-        """Each blob as plain floats for :meth:`value_at`: centre north, east (m), cosine and
-        sine of its heading, sigmas (m), peak (percent)."""
-        return [
+    def point(self) -> PointField:
+        """The field as plain floats, for the value at one point at a time: what the
+        simulated sensor reads (within 1e-9 percent of :meth:`value`)."""
+        blobs = [
             (
                 float(c[0]),
                 float(c[1]),
@@ -159,22 +119,11 @@ class Field:
                 self.centres_ne_m, self.headings_rad, self.sigmas_m, self.peaks_pct, strict=True
             )
         ]
-
-    @cached_property
-    def _edges(self) -> list[Edges]:
-        """Each polygon's edges, as :func:`_signed_distance` takes them."""
-        out = []
-        for poly, _, _, _ in self.polygons:
-            xy = np.asarray(poly.exterior.coords, dtype=float)
-            d = xy[1:] - xy[:-1]
-            seg2 = np.maximum(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1], 1e-12)
-            out.append(
-                tuple(
-                    (float(a[0]), float(a[1]), float(v[0]), float(v[1]), float(q))
-                    for a, v, q in zip(xy[:-1], d, seg2, strict=True)
-                )
-            )
-        return out
+        polygons = [
+            (polygon_edges([(float(x), float(y)) for x, y in poly.exterior.coords]), peak, falloff)
+            for poly, _, peak, falloff in self.polygons
+        ]
+        return PointField(blobs, polygons, self.drift_ne_mps)
 
     def value_track(self, n_m: ArrayLike, e_m: ArrayLike, t_s: ArrayLike) -> FloatArray:
         """Concentration (percent) at each (n, e, t) of a track (arrays of one length)."""

@@ -22,6 +22,7 @@ import numpy as np
 
 from zenomission.params import Params
 from zenomission.sim.field import Field
+from zenomission.sim.pointfield import PointField
 from zenomission.sim.scenario import Scenario
 
 FULL_SCALE_V = 5.0
@@ -52,6 +53,9 @@ class Sensor:
     _lagged: float | None = dataclass_field(default=None, repr=False)
     _lag_t: float = dataclass_field(default=0.0, repr=False)
 
+    def __post_init__(self) -> None:
+        self._point: PointField = self.field.point
+
     @classmethod
     def for_scenario(
         cls,
@@ -76,7 +80,7 @@ class Sensor:
 
     def _response_pct(self, n_m: float, e_m: float, t_s: float) -> float:
         """The instrument's noise-free output (percent): the field, through the lag."""
-        value = self.field.value_at(n_m, e_m, t_s)
+        value = self._point.value_at(n_m, e_m, t_s)
         if self.lag_s <= 0:
             return value
         if self._lagged is None:
