@@ -104,8 +104,8 @@ def test_the_mapping_teams_grids_replace_the_maps(lake: Params) -> None:
 @settings(max_examples=40, deadline=None)
 def test_a_block_of_readings_goes_in_as_one_by_one(lake: Params, readings) -> None:  # type: ignore[no-untyped-def]
     small, large = Maps(lake.area, lake.radius_m), Maps(lake.area, lake.radius_m)
-    small._take_in_one_by_one(readings)
-    large._take_in_vectorised(readings)
+    small._take_in_one_by_one([x for reading in readings for x in reading])
+    large._take_in_vectorised(np.array(readings, dtype=float).reshape(-1, 3))
     # The two ways of taking a block in: the same arithmetic, the same order, the same bits.
     assert np.array_equal(small.weight, large.weight)
     assert np.array_equal(small.wsum, large.wsum)

@@ -66,6 +66,10 @@ def turn_sines(points_ne_m: FloatArray) -> FloatArray:
         return np.where(norms > 0, cross / norms, 0.0)
 
 
+#: How many :meth:`WorkArea.to_local` answers an area remembers (then it starts again).
+_LOCAL_OF_SIZE = 8192
+
+
 @dataclass(frozen=True)
 class WorkArea:
     """A convex quadrilateral work area in canonical order, with its Local grid frame.
@@ -81,6 +85,11 @@ class WorkArea:
     extent_m: tuple[float, float]
     cell_m: tuple[float, float] = (1.0, 1.0)
     _cache: dict[str, object] = field(default_factory=dict, compare=False, repr=False)
+    #: :meth:`to_local`'s answers (pyproj's cost per call is most of it): the planner's
+    #: guard converts the same waypoints back again and again.
+    _local_of: dict[tuple[float, float], tuple[float, float]] = field(
+        default_factory=dict, compare=False, repr=False
+    )
 
     @classmethod
     def from_vertices(
@@ -175,8 +184,15 @@ class WorkArea:
 
     def to_local(self, point_ll_deg: LatLon) -> FloatArray:
         """Geodetic (lat, lon) deg -> Local (a, b) m."""
-        a, b = self.frame.geodetic2local(point_ll_deg[0], point_ll_deg[1])
-        return np.array([float(a), float(b)])
+        key = (float(point_ll_deg[0]), float(point_ll_deg[1]))
+        local = self._local_of.get(key)
+        if local is None:
+            a, b = self.frame.geodetic2local(key[0], key[1])
+            local = (float(a), float(b))
+            if len(self._local_of) >= _LOCAL_OF_SIZE:
+                self._local_of.clear()
+            self._local_of[key] = local
+        return np.array(local)
 
     def to_geodetic(self, point_local_m: FloatArray | tuple[float, float]) -> LatLon:
         """Local (a, b) m -> geodetic (lat, lon) deg."""

@@ -71,9 +71,10 @@ class Maps:
         self._wsum = np.zeros((self.rows, self.cols))
         self._visited = np.zeros((self.rows, self.cols), dtype=bool)
         self.readings = 0
-        #: Readings not yet taken in: (a m, b m, c percent), in time order.
-        self._pending: list[tuple[float, float, float]] = []
-        #: How many of them have marked their cell visited already.
+        #: Readings not yet taken in, in time order, flat: a (m), b (m), c (percent) of
+        #: the first, then of the second... (no tuple per reading, one array per block).
+        self._pending: list[float] = []
+        #: How many of them (readings) have marked their cell visited already.
         self._marked = 0
         ka = math.ceil(self.radius_m / self.cell_a) + 1
         kb = math.ceil(self.radius_m / self.cell_b) + 1
@@ -93,7 +94,10 @@ class Maps:
         the same order).
         """
         self.readings += 1
-        self._pending.append((a_m, b_m, c_pct))
+        pending = self._pending
+        pending.append(a_m)
+        pending.append(b_m)
+        pending.append(c_pct)
 
     @property
     def weight(self) -> FloatArray:
@@ -125,20 +129,30 @@ class Maps:
 
     def _mark(self) -> None:
         """Mark the cells of the pending readings visited (and flag them 100 where 0)."""
-        if self._marked == len(self._pending):
+        count = len(self._pending) // 3
+        if self._marked == count:
             return
-        new = self._pending[self._marked :]
-        self._marked = len(self._pending)
+        new = self._pending[3 * self._marked :]
+        self._marked = count
+        if len(new) < 3 * SMALL_BLOCK:
+            self._mark_flat(new)
+        else:
+            self._mark_block(np.array(new, dtype=float).reshape(-1, 3))
+
+    def _mark_flat(self, new: list[float]) -> None:
+        """:meth:`_mark` for a few readings (flat a, b, c as in ``_pending``), in floats."""
         flag = self._flag
-        if len(new) < SMALL_BLOCK:
-            for a_m, b_m, _ in new:
-                i0, j0 = math.floor(a_m / self.cell_a), math.floor(b_m / self.cell_b)
-                if 0 <= i0 < self.rows and 0 <= j0 < self.cols:
-                    self._visited[i0, j0] = True
-                    if flag[i0, j0] == 0:
-                        flag[i0, j0] = 100
-            return
-        i, j = self._cells(np.array(new, dtype=float).reshape(-1, 3))
+        for k in range(0, len(new), 3):
+            i0, j0 = math.floor(new[k] / self.cell_a), math.floor(new[k + 1] / self.cell_b)
+            if 0 <= i0 < self.rows and 0 <= j0 < self.cols:
+                self._visited[i0, j0] = True
+                if flag[i0, j0] == 0:
+                    flag[i0, j0] = 100
+
+    def _mark_block(self, block: FloatArray) -> None:
+        """:meth:`_mark` for rows of (a m, b m, c percent), in arrays."""
+        flag = self._flag
+        i, j = self._cells(block)
         ok = (i >= 0) & (i < self.rows) & (j >= 0) & (j < self.cols)
         i, j = i[ok].astype(np.intp), j[ok].astype(np.intp)
         self._visited[i, j] = True
@@ -148,27 +162,33 @@ class Maps:
     def flush(self) -> None:
         """Take the pending readings in (cost proportional to their number, not to the grid).
 
-        Readings whose stencil crosses the grid's edge are added first, one by one, then
-        the others in one ``np.add.at``: the order in which each cell received them before
-        the update was vectorised (the edge ones at once, the others at the next read).
-        A block of fewer than SMALL_BLOCK readings is worked out one by one (numpy's cost
-        per call is more than theirs), with the same arithmetic and order."""
+        Readings whose stencil crosses the grid's edge are added first, then the others in
+        one ``np.add.at``: the order in which each cell received them before the update was
+        vectorised (the edge ones at once, the others at the next read). A block of fewer
+        than SMALL_BLOCK readings is worked out one by one (numpy's cost per call is more
+        than theirs), with the same arithmetic and order."""
         if not self._pending:
             return
-        self._mark()
-        pending, self._pending, self._marked = self._pending, [], 0
-        if len(pending) < SMALL_BLOCK:
+        pending, marked = self._pending, self._marked
+        self._pending, self._marked = [], 0
+        if len(pending) < 3 * SMALL_BLOCK:
+            self._mark_flat(pending[3 * marked :])
             self._take_in_one_by_one(pending)
-        else:
-            self._take_in_vectorised(pending)
+            return
+        block = np.array(pending, dtype=float).reshape(-1, 3)
+        if marked < len(block):
+            self._mark_block(block[marked:])
+        self._take_in_vectorised(block)
 
-    def _take_in_one_by_one(self, pending: list[tuple[float, float, float]]) -> None:
-        """:meth:`flush` for a small block: each reading's cell and stencil in floats."""
+    def _take_in_one_by_one(self, pending: list[float]) -> None:
+        """:meth:`flush` for a small block (flat a, b, c as in ``_pending``): each reading's
+        cell and stencil in floats."""
         starts: list[int] = []
         weights: list[FloatArray] = []
         values: list[float] = []
         h, w_cols = self._shape
-        for a_m, b_m, c_pct in pending:
+        for k in range(0, len(pending), 3):
+            a_m, b_m, c_pct = pending[k], pending[k + 1], pending[k + 2]
             i, j = math.floor(a_m / self.cell_a), math.floor(b_m / self.cell_b)
             fa = round((a_m - i * self.cell_a) / STENCIL_STEP_M)
             fb = round((b_m - j * self.cell_b) / STENCIL_STEP_M)
@@ -183,9 +203,9 @@ class Maps:
         if starts:
             self._add_inner(np.array(starts), np.concatenate(weights), np.array(values))
 
-    def _take_in_vectorised(self, pending: list[tuple[float, float, float]]) -> None:
-        """:meth:`flush` for a large block: cells and stencils in arrays."""
-        block = np.array(pending, dtype=float).reshape(-1, 3)
+    def _take_in_vectorised(self, block: FloatArray) -> None:
+        """:meth:`flush` for a large block, rows of (a m, b m, c percent): cells and stencils
+        in arrays."""
         i, j = self._cells(block)
         # round() as Python's: half to even, as np.rint.
         fa = np.rint((block[:, 0] - i * self.cell_a) / STENCIL_STEP_M).astype(np.int64)
@@ -199,10 +219,11 @@ class Maps:
         i0 = i.astype(np.int64) + oi
         j0 = j.astype(np.int64) + oj
         inner = (i0 >= 0) & (j0 >= 0) & (i0 + h <= self.rows) & (j0 + w_cols <= self.cols)
-        for k in np.flatnonzero(~inner):
-            self._add_clipped(int(i0[k]), int(j0[k]), stencils[inverse[k]][2], block[k, 2])
+        stack = np.stack([st for _, _, st in stencils]).reshape(len(stencils), -1)
+        edge = ~inner
+        if edge.any():
+            self._add_clipped_block(i0[edge], j0[edge], stack[inverse[edge]], block[edge, 2])
         if inner.any():
-            stack = np.stack([st for _, _, st in stencils]).reshape(len(stencils), -1)
             self._add_inner(
                 i0[inner] * self.cols + j0[inner], stack[inverse[inner]].ravel(), block[inner, 2]
             )
@@ -216,6 +237,23 @@ class Maps:
             ws = st[ci0 - i0 : ci1 - i0, cj0 - j0 : cj1 - j0]
             self._weight[ci0:ci1, cj0:cj1] += ws
             self._wsum[ci0:ci1, cj0:cj1] += ws * c_pct
+
+    def _add_clipped_block(
+        self, i0: np.ndarray, j0: np.ndarray, weights: FloatArray, values: FloatArray
+    ) -> None:
+        """:meth:`_add_clipped` for several stencils at once: their first cells (rows,
+        columns), their weights (one flattened stencil a row), one reading (percent) each.
+        Added in one ``np.add.at`` in reading order: each cell gets the same sums, in the
+        same order, as one stencil after the other."""
+        h, w_cols = self._shape
+        rows = i0[:, None, None] + np.arange(h)[None, :, None]
+        cols = j0[:, None, None] + np.arange(w_cols)[None, None, :]
+        ok = (rows >= 0) & (rows < self.rows) & (cols >= 0) & (cols < self.cols)
+        idx = (rows * self.cols + cols)[ok]
+        w = weights.reshape(ok.shape)[ok]
+        c = np.broadcast_to(values[:, None, None], ok.shape)[ok]
+        np.add.at(self._weight.reshape(-1), idx, w)
+        np.add.at(self._wsum.reshape(-1), idx, w * c)
 
     def _add_inner(self, starts: np.ndarray, weights: FloatArray, values: FloatArray) -> None:
         """Add whole stencils: their first cells' flat indices, their weights one after the

@@ -14,6 +14,7 @@ out (``RunResult.stopped`` says why).
 
 from __future__ import annotations
 
+import gc
 import math
 from collections.abc import Callable
 
@@ -152,6 +153,12 @@ def simulate(
     t = 0.0
     next_progress = 0.0
     ned2ll = fast.ned2ll_flat  # the fix as lat, lon: a flat frame in the loop (see its error)
+    # The loop makes hundreds of thousands of short-lived tuples and next to no reference
+    # cycles (a few thousand objects a mission, mostly the run's own): the cyclic
+    # collector's passes, triggered by the tuples, cost about a tenth of the run. Paused
+    # for the loop; what it leaves is collected as usual afterwards.
+    collecting = gc.isenabled()
+    gc.disable()
     try:
         while True:
             t_nav = nav_k / NAV_HZ
@@ -241,6 +248,9 @@ def simulate(
         # Ctrl-C or SIGTERM (see cli.options.sigterm_as_interrupt): keep what was recorded.
         result.interrupted = interruption(exc)
         result.stopped = "interrupted"
+    finally:
+        if collecting:
+            gc.enable()
     if pending and result.t:
         result.attach(len(result.t) - 1, pending)
     if result.stopped is None and planner.cut_short is not None:
