@@ -162,7 +162,9 @@ def _excursion_m(
         [Waypoint(a, b, speed_mps=v) for (a, b), v in zip(points_local_m, speeds, strict=True)],
         steered=steered,
     )
-    track: list[tuple[float, float]] = []
+    # The track (every 0.2 s) as two columns: no tuple per point, one array each at the end.
+    track_a: list[float] = []
+    track_b: list[float] = []
     legs: list[int] = []
     steps = 0
     while vehicle.state is State.RUNNING and steps * STEP_S < max_s:
@@ -173,20 +175,22 @@ def _excursion_m(
                 k += 1
             n, e = vehicle.cruise(k, STEP_S)
             every = np.arange(1 + (steps + 1) % 2, k + 1, 2) - 1  # the even step counts
-            track.extend(zip(n[every].tolist(), e[every].tolist(), strict=True))
+            track_a.extend(n[every].tolist())
+            track_b.extend(e[every].tolist())
             legs.extend([vehicle.index] * len(every))
             steps += k
             continue
         vehicle.advance(STEP_S)
         steps += 1
         if steps % 2 == 0:  # every 0.2 s: an excursion lasts seconds
-            track.append((vehicle.n, vehicle.e))
+            track_a.append(vehicle.n)
+            track_b.append(vehicle.e)
             legs.append(vehicle.index)
-    if not track:
+    if not track_a:
         return 0.0, 0
-    xy = np.asarray(track)
+    xa, xb = np.array(track_a), np.array(track_b)
     zone = area.inner(inset_m) if inset_m > 0 else area.polygon
-    inside = shapely.contains_xy(zone, xy[:, 0], xy[:, 1])
+    inside = shapely.contains_xy(zone, xa, xb)
     first_in = int(np.argmax(inside)) if inside.any() else len(inside)
     worst_m, worst_leg = 0.0, 0
     # Until it is in the zone, what counts is going further out than it was: at the start,
@@ -198,15 +202,15 @@ def _excursion_m(
     else:
         past = np.flatnonzero(np.asarray(legs[:first_in]) >= 1)
         k0 = int(past[0]) if len(past) else first_in
-        ref_m = float(zone.distance(shapely.Point(xy[k0]))) if k0 < first_in else 0.0
+        ref_m = float(zone.distance(shapely.Point(xa[k0], xb[k0]))) if k0 < first_in else 0.0
     if k0 < first_in:
-        pre = shapely.distance(zone, shapely.points(xy[k0:first_in, 0], xy[k0:first_in, 1]))
+        pre = shapely.distance(zone, shapely.points(xa[k0:first_in], xb[k0:first_in]))
         k = int(np.argmax(pre - ref_m))
         if pre[k] - ref_m > 0:
             worst_m, worst_leg = float(pre[k] - ref_m), legs[k0 + k]
     out = np.flatnonzero(~inside[first_in:]) + first_in
     if len(out):
-        d = shapely.distance(zone, shapely.points(xy[out, 0], xy[out, 1]))
+        d = shapely.distance(zone, shapely.points(xa[out], xb[out]))
         k = int(np.argmax(d))
         if d[k] > worst_m:
             worst_m, worst_leg = float(d[k]), legs[int(out[k])]

@@ -226,9 +226,10 @@ def max_intrusion(
     return worst
 
 
-def _nearest_in(tree: shapely.STRtree, pts_en_m: FloatArray) -> FloatArray:
-    """For each of ``pts_en_m`` ((M, 2) m), the distance (m) to the nearest of ``tree``."""
-    return tree.query_nearest(shapely.points(pts_en_m), return_distance=True, all_matches=False)[1]
+def _nearest_in(tree: shapely.STRtree, points: np.ndarray) -> FloatArray:
+    """For each of ``points`` (shapely points, m), the distance (m) to the nearest of
+    ``tree``."""
+    return tree.query_nearest(points, return_distance=True, all_matches=False)[1]
 
 
 def _nearest_m(pts_en_m: FloatArray, track_en_m: FloatArray, block: int = 16) -> FloatArray:
@@ -238,14 +239,16 @@ def _nearest_m(pts_en_m: FloatArray, track_en_m: FloatArray, block: int = 16) ->
     (a point no farther from ``pts_en_m`` than the farthest of their distances to every
     ``block``-th point of the track, give or take the way to that point)."""
     keep = np.arange(len(track_en_m))
+    pts = shapely.points(pts_en_m)  # made once: a point costs more than its three queries
     if len(track_en_m) >= 2 * block and len(pts_en_m):
         rep, picked = representatives(len(track_en_m), block)
-        upper = _nearest_in(shapely.STRtree(shapely.points(track_en_m[picked])), pts_en_m)
+        every = shapely.points(track_en_m[picked])
+        upper = _nearest_in(shapely.STRtree(every), pts)
         d = np.empty(len(track_en_m))
-        d[picked] = _nearest_in(shapely.STRtree(shapely.points(pts_en_m)), track_en_m[picked])
+        d[picked] = _nearest_in(shapely.STRtree(pts), every)
         away = np.hypot(*(track_en_m - track_en_m[rep]).T) * (1 + 1e-9) + 1e-9
         keep = np.flatnonzero(d[rep] - away <= float(upper.max()))
-    return _nearest_in(shapely.STRtree(shapely.points(track_en_m[keep])), pts_en_m)
+    return _nearest_in(shapely.STRtree(shapely.points(track_en_m[keep])), pts)
 
 
 def _farthest_m(to_en_m: FloatArray, track_en_m: FloatArray, block: int = 16) -> float:
@@ -255,15 +258,15 @@ def _farthest_m(to_en_m: FloatArray, track_en_m: FloatArray, block: int = 16) ->
     point is no farther than its representative's distance plus the way between them)."""
     tree = shapely.STRtree(shapely.points(to_en_m))
     if len(track_en_m) < 2 * block:
-        return float(_nearest_in(tree, track_en_m).max())
+        return float(_nearest_in(tree, shapely.points(track_en_m)).max())
     rep, picked = representatives(len(track_en_m), block)
     d = np.full(len(track_en_m), -np.inf)
-    d[picked] = _nearest_in(tree, track_en_m[picked])
+    d[picked] = _nearest_in(tree, shapely.points(track_en_m[picked]))
     best = float(d[picked].max())
     bound = d[rep] + np.hypot(*(track_en_m - track_en_m[rep]).T) * (1 + 1e-9) + 1e-9
     maybe = np.flatnonzero((bound >= best) & np.isneginf(d))
     if len(maybe):
-        best = max(best, float(_nearest_in(tree, track_en_m[maybe]).max()))
+        best = max(best, float(_nearest_in(tree, shapely.points(track_en_m[maybe])).max()))
     return best
 
 
