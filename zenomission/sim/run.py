@@ -14,12 +14,12 @@ out (``RunResult.stopped`` says why).
 
 from __future__ import annotations
 
-import gc
 import math
 from collections.abc import Callable
 
 import numpy as np
 
+from zenomission.collector import collector_paused
 from zenomission.errors import interruption
 from zenomission.estimate import vehicle_model
 from zenomission.geo import FastFrame
@@ -153,104 +153,98 @@ def simulate(
     t = 0.0
     next_progress = 0.0
     ned2ll = fast.ned2ll_flat  # the fix as lat, lon: a flat frame in the loop (see its error)
-    # The loop makes hundreds of thousands of short-lived tuples and next to no reference
-    # cycles (a few thousand objects a mission, mostly the run's own): the cyclic
-    # collector's passes, triggered by the tuples, cost about a tenth of the run. Paused
-    # for the loop; what it leaves is collected as usual afterwards.
-    collecting = gc.isenabled()
-    gc.disable()
-    try:
-        while True:
-            t_nav = nav_k / NAV_HZ
-            t_sen = sen_k * sensor_period
-            t_next = min(t_nav, t_sen, link.next_due())
-            if t_next > max_time_s:
-                clock.t_s = planner.t_s = max(t, planner.t_s)
-                planner.time_up(f"--max-time {max_time_s:g} s reached: sending the vehicle home")
-                commander.step(planner.t_s)
-                result.timed_out = True
-                result.stopped = f"--max-time {max_time_s:g} s reached before the mission ended"
-                break
-            while t < t_next - 1e-12:
-                dt = t_next - t if t_next - t < MAX_STEP_S else MAX_STEP_S
-                vehicle.advance(dt)
-                t += dt
-                clock.t_s = t
-            t = clock.t_s = t_next
-            if planner.t_s < t:
-                planner.t_s = t
-            link.deliver(t)
-            if t_nav <= t_next and t_nav <= t_sen:  # navigation first when both are due
-                nav_k += 1
-                if not silence or not any(s <= t < s + d for s, d in silence):
-                    pn, pe = vehicle.n, vehicle.e
-                    if nav_error is not None:
-                        dn, de = nav_error.offset_ne_m(t)
-                        pn, pe = pn + dn, pe + de
-                        vehicle.nav_dn_m, vehicle.nav_de_m = nav_error.steering_ne_m
-                        told = (pn, pe)
-                    reported[0], reported[1] = pn, pe
-                    lat, lon = ned2ll(pn, pe)
-                    speed, course = vehicle.speed, None
-                    if moving_water:  # over ground, as a GPS or a DVL reports it
-                        vn, ve = vehicle.ground_velocity_ne_mps()
-                        speed, course = math.hypot(vn, ve), math.atan2(ve, vn)
-                    nav = NavStatus(
+    with collector_paused():  # see zenomission/collector.py
+        try:
+            while True:
+                t_nav = nav_k / NAV_HZ
+                t_sen = sen_k * sensor_period
+                t_next = min(t_nav, t_sen, link.next_due())
+                if t_next > max_time_s:
+                    clock.t_s = planner.t_s = max(t, planner.t_s)
+                    planner.time_up(
+                        f"--max-time {max_time_s:g} s reached: sending the vehicle home"
+                    )
+                    commander.step(planner.t_s)
+                    result.timed_out = True
+                    result.stopped = f"--max-time {max_time_s:g} s reached before the mission ended"
+                    break
+                while t < t_next - 1e-12:
+                    dt = t_next - t if t_next - t < MAX_STEP_S else MAX_STEP_S
+                    vehicle.advance(dt)
+                    t += dt
+                    clock.t_s = t
+                t = clock.t_s = t_next
+                if planner.t_s < t:
+                    planner.t_s = t
+                link.deliver(t)
+                if t_nav <= t_next and t_nav <= t_sen:  # navigation first when both are due
+                    nav_k += 1
+                    if not silence or not any(s <= t < s + d for s, d in silence):
+                        pn, pe = vehicle.n, vehicle.e
+                        if nav_error is not None:
+                            dn, de = nav_error.offset_ne_m(t)
+                            pn, pe = pn + dn, pe + de
+                            vehicle.nav_dn_m, vehicle.nav_de_m = nav_error.steering_ne_m
+                            told = (pn, pe)
+                        reported[0], reported[1] = pn, pe
+                        lat, lon = ned2ll(pn, pe)
+                        speed, course = vehicle.speed, None
+                        if moving_water:  # over ground, as a GPS or a DVL reports it
+                            vn, ve = vehicle.ground_velocity_ne_mps()
+                            speed, course = math.hypot(vn, ve), math.atan2(ve, vn)
+                        nav = NavStatus(
+                            t,
+                            lat,
+                            lon,
+                            vehicle.depth,
+                            vehicle.yaw,
+                            speed,
+                            link.state(),
+                            vehicle.index,
+                            (pn, pe),
+                            course,
+                        )
+                        planner.on_nav(nav)
+                    if not (quiet and planner.quiet_tick(t)):
+                        planner.tick(t)
+                if t_sen <= t_next and t_sen <= t_nav:
+                    sen_k += 1
+                    # The sensor samples the water where the vehicle is, not where it says it is.
+                    reading = sensor.sample(vehicle.n, vehicle.e, t)
+                    if reading is None:  # lost on the way: the planner never hears of it
+                        continue
+                    c = reading
+                    planner.on_reading(t, c)
+                    k = result.add(
                         t,
-                        lat,
-                        lon,
+                        (vehicle.n, vehicle.e),
                         vehicle.depth,
                         vehicle.yaw,
-                        speed,
-                        link.state(),
+                        vehicle.state_name,
+                        planner.phase,
+                        c,
                         vehicle.index,
-                        (pn, pe),
-                        course,
+                        told,
                     )
-                    planner.on_nav(nav)
-                if not (quiet and planner.quiet_tick(t)):
-                    planner.tick(t)
-            if t_sen <= t_next and t_sen <= t_nav:
-                sen_k += 1
-                # The sensor samples the water where the vehicle is, not where it says it is.
-                reading = sensor.sample(vehicle.n, vehicle.e, t)
-                if reading is None:  # lost on the way: the planner never hears of it
-                    continue
-                c = reading
-                planner.on_reading(t, c)
-                k = result.add(
-                    t,
-                    (vehicle.n, vehicle.e),
-                    vehicle.depth,
-                    vehicle.yaw,
-                    vehicle.state_name,
-                    planner.phase,
-                    c,
-                    vehicle.index,
-                    told,
-                )
-                if pending:
-                    result.attach(k, pending)
-                    pending.clear()
-                if writer is not None:
-                    writer.update(result)
-                if progress is not None and t >= next_progress:
-                    progress(t)
-                    next_progress = t + 10.0
-            if commander.failure is not None:
-                result.stopped = commander.failure
-                break
-            if planner.phase == "done" and vehicle.state is State.COMPLETED:
-                if isinstance(commander, SimAutopilot):
-                    commander.hold()  # as fly leaves it: holding at the recovery point
-                break
-    except KeyboardInterrupt as exc:
-        # Ctrl-C or SIGTERM (see cli.options.sigterm_as_interrupt): keep what was recorded.
-        result.interrupted = interruption(exc)
-        result.stopped = "interrupted"
-    finally:
-        if collecting:
-            gc.enable()
+                    if pending:
+                        result.attach(k, pending)
+                        pending.clear()
+                    if writer is not None:
+                        writer.update(result)
+                    if progress is not None and t >= next_progress:
+                        progress(t)
+                        next_progress = t + 10.0
+                if commander.failure is not None:
+                    result.stopped = commander.failure
+                    break
+                if planner.phase == "done" and vehicle.state is State.COMPLETED:
+                    if isinstance(commander, SimAutopilot):
+                        commander.hold()  # as fly leaves it: holding at the recovery point
+                    break
+        except KeyboardInterrupt as exc:
+            # Ctrl-C or SIGTERM (see cli.options.sigterm_as_interrupt): keep what was recorded.
+            result.interrupted = interruption(exc)
+            result.stopped = "interrupted"
     if pending and result.t:
         result.attach(len(result.t) - 1, pending)
     if result.stopped is None and planner.cut_short is not None:

@@ -22,6 +22,7 @@ from shapely.geometry import MultiLineString, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import unary_union
 
+from zenomission.collector import collector_paused
 from zenomission.errors import ZenoError
 from zenomission.geo import FloatArray
 from zenomission.params import Params
@@ -278,6 +279,7 @@ def _max_outside_m(poly: Any, outside_en_m: np.ndarray) -> float:
     return round(float(np.max(d)), 2)
 
 
+@collector_paused()  # tens of thousands of shapely points, no cycles
 def summary(result: RunResult) -> dict[str, Any]:
     """The run's summary: phases, path, detection, circumnavigation, and its score."""
     period = float(np.median(np.diff(result.arrays()[0]))) if len(result.t) > 1 else 0.0
