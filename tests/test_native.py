@@ -9,6 +9,7 @@ compile): a build that silently fell back to plain Python would lose the speed u
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import importlib
 import os
@@ -47,6 +48,23 @@ def test_no_compiled_module_defines_an_exception_or_a_cached_property() -> None:
                     assert not isinstance(member, functools.cached_property), (
                         f"{name}.{value.__name__}.{attr}"
                     )
+
+
+def test_no_compiled_dataclass_leaves_a_field_out_of_init_or_names_a_type_only_imported() -> None:
+    # Compiled, a dataclass field with init=False is never given its default (reading it
+    # raises AttributeError), and the dataclass is made at import from its annotations'
+    # names: one imported only under TYPE_CHECKING fails the import (KeyError).
+    for name, path in zip(COMPILED, source_paths(), strict=True):
+        assert "TYPE_CHECKING" not in (ROOT / path).read_text(encoding="utf-8"), name
+        module = importlib.import_module(name)
+        for value in vars(module).values():
+            if (
+                isinstance(value, type)
+                and dataclasses.is_dataclass(value)
+                and value.__module__ == name
+            ):
+                for f in dataclasses.fields(value):
+                    assert f.init, f"{name}.{value.__name__}.{f.name}: init=False"
 
 
 def test_no_compiled_module_is_older_than_its_source() -> None:

@@ -3,17 +3,21 @@
 ``setup.py`` compiles :data:`COMPILED` with mypyc: the modules a simulated step runs
 through. They are compiled from the same source, so a compiled and a plain install give
 the same logs byte for byte (``tests/test_native.py`` runs both and compares); the
-compiled one runs the simulation about 1.4 x faster (a whole run, scoring included,
-1.2-1.4 x). This module imports nothing but the standard library: ``setup.py`` reads the
+compiled one runs the simulation about 1.6 x faster (a whole run, scoring included,
+1.3-1.6 x). This module imports nothing but the standard library: ``setup.py`` reads the
 list from it before anything is built.
 
-What a compiled module must not do (``tests/test_native.py`` checks the first two):
+What a compiled module must not do (``tests/test_native.py`` checks the first four):
 
 * define an exception class: a compiled subclass of our plain-Python ``ZenoError``
   crashed the garbage collector (they live in ``errors.py``);
 * keep a ``functools.cached_property``: a compiled class has no instance dictionary to
   cache it in, so it is worked out again on every read (``FastFrame`` computes its
   coefficients when it is made);
+* give a dataclass a field with ``init=False``: compiled, it never gets its default
+  (``RunResult`` sets its cache in ``__post_init__``);
+* import names only under ``TYPE_CHECKING``: a compiled dataclass is made at import from
+  its annotations, and a name that is not there fails the import;
 * have its methods replaced on an instance, or be given attributes its class does not
   declare: subclass it instead (the classes meant for it are marked
   ``@mypyc_attr(allow_interpreted_subclasses=True)``).
