@@ -3,9 +3,10 @@
 ``setup.py`` compiles :data:`COMPILED` with mypyc: the modules a simulated step runs
 through. They are compiled from the same source, so a compiled and a plain install give
 the same logs byte for byte (``tests/test_native.py`` runs both and compares); the
-compiled one runs the simulation about 1.6 x faster (a whole run, scoring included,
-1.3-1.6 x). This module imports nothing but the standard library: ``setup.py`` reads the
-list from it before anything is built.
+compiled one runs a bench mission, scoring included, about 1.8 x faster (a whole
+``simulate`` process, start-up and log included, about 1.2 x). This module imports
+nothing but the standard library: ``setup.py`` reads the list from it before anything
+is built.
 
 What a compiled module must not do (``tests/test_native.py`` checks the first four):
 
