@@ -258,6 +258,10 @@ class RobustTracker:
     #: close the loop (not if it lies on a spin, see _loop_closed).
     loop_c: list[float] = field(default_factory=list)
     loop_open: list[bool] = field(default_factory=list)
+    #: ``loop`` as columns (a m, b m, turned rad, travelled m) in its first len(loop) rows,
+    #: grown with it (see _loop_record): _loop_closed reads the whole loop at every
+    #: evaluation, and converting the list each time grew with the square of its length.
+    loop_cols: np.ndarray = field(default_factory=lambda: np.empty((0, 4)))
     #: A sub-loop whose readings were at least this fraction of the level for less than
     #: on_level_share of its length went round nothing (a spin, see _loop_closed).
     spin_fraction: float = 0.6
@@ -311,6 +315,7 @@ class RobustTracker:
         self.loop = []
         self.loop_c = []
         self.loop_open = []
+        self.loop_cols = np.empty((0, 4))
         self.plan_pts = None
         self.plan_k = 0
         self.law_next = False
@@ -883,9 +888,7 @@ class RobustTracker:
         else:
             if self._loop_closed(pos, level, planner):
                 return Finished(True)
-            self.loop.append((pos, self.turned_rad, self.travelled_m))
-            self.loop_c.append(c)
-            self.loop_open.append(True)
+            self._loop_record(pos, c)
             if abs(self.turned_rad) >= 3 * math.pi and self.travelled_m > 1.5 * LOOP_MIN_M:
                 return Finished(True, "closed by heading: the patch moved while going round")
             if planner.t_s - self.start_t > self.max_circumnavigation_s:
@@ -902,6 +905,19 @@ class RobustTracker:
             return None
         return self._leg(planner, "circumnavigate" if self.start is not None else "approach", law)
 
+    def _loop_record(self, pos: tuple[float, float], c: float) -> None:
+        """Add ``pos`` (Local m), with the turn and the run so far and the estimated reading
+        ``c`` (percent), to the loop round the patch."""
+        n = len(self.loop)
+        if n >= len(self.loop_cols):
+            grown = np.empty((max(64, 2 * n), 4))
+            grown[:n] = self.loop_cols[:n]
+            self.loop_cols = grown
+        self.loop_cols[n] = (pos[0], pos[1], self.turned_rad, self.travelled_m)
+        self.loop.append((pos, self.turned_rad, self.travelled_m))
+        self.loop_c.append(c)
+        self.loop_open.append(True)
+
     def _loop_closed(self, pos: tuple[float, float], level: float, planner: Planner) -> bool:
         """True if ``pos`` is back within close_m of the track flown at least a full turn
         (340 deg) and 10 m earlier, along a loop whose readings stayed near the level: the
@@ -913,19 +929,19 @@ class RobustTracker:
         counted, and its points close no later loop (else an out-and-back round a
         filament, spin included, "closes" at the filament's root, the body not gone round).
         """
-        if len(self.loop) < 3:
+        n = len(self.loop)
+        if n < 3:
             return False
-        pts = np.array([p for p, _, _ in self.loop])
-        turned = np.array([t for _, t, _ in self.loop])
-        run = np.array([d for _, _, d in self.loop])
-        near = np.hypot(pts[:, 0] - pos[0], pts[:, 1] - pos[1]) <= self.close_m
+        cols = self.loop_cols[:n]
+        turned, run = cols[:, 2], cols[:, 3]
+        near = np.hypot(cols[:, 0] - pos[0], cols[:, 1] - pos[1]) <= self.close_m
         full = np.abs(self.turned_rad - turned) >= math.radians(340)
         far = self.travelled_m - run > LOOP_MIN_M
         # Turned back at the border, the vehicle retraces its track the other way round:
         # coming back past where it began closes nothing (the bench's held-out reach
         # vertex_9 "closed" there, the patch on the other side never gone round, and its
         # estimate fell on the wrong side of the track). Only a loop flown since counts.
-        since = np.arange(len(self.loop)) >= (self.border_at_index if self.border_hits else 0)
+        since = np.arange(n) >= (self.border_at_index if self.border_hits else 0)
         matches = np.flatnonzero(near & full & far & since & np.array(self.loop_open))
         if not len(matches):
             return False
