@@ -86,6 +86,21 @@ def test_fit_rate_recovers_a_ramp_through_noise() -> None:
     assert abs(slope - 2.5) < 0.5 and abs(value - (40 + 2.5 * t[-1])) < 0.5
 
 
+@given(
+    st.lists(st.floats(0.01, 2.0), min_size=3, max_size=60),
+    st.integers(0, 2**32 - 1),
+)
+@settings(max_examples=200, deadline=None)
+def test_fit_rate_is_np_polyfit_to_the_bit(steps: list[float], seed: int) -> None:
+    # fit_rate repeats polyfit's steps without its checks: the tracker's decisions, and so
+    # every log, must not move.
+    t = np.cumsum(steps) + 100.0
+    c = np.random.default_rng(seed).normal(50.0, 20.0, t.size)
+    strided = np.column_stack([t, c])  # the tracker passes the columns of one array
+    slope, intercept = np.polyfit(t - t[-1], c, 1)
+    assert fit_rate(strided[:, 0], strided[:, 1]) == (float(intercept), float(slope))
+
+
 @given(st.floats(-math.pi, math.pi), st.floats(-0.35, 0.35))
 @settings(max_examples=100, deadline=None)
 def test_arc_points_lie_on_the_commanded_arc(heading: float, omega: float) -> None:

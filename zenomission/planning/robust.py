@@ -75,8 +75,18 @@ def fit_rate(t_s: np.ndarray, c: np.ndarray) -> tuple[float, float]:
     if len(t_s) < 3:
         return (float(c[-1]) if len(c) else 0.0), 0.0
     tt = t_s - t_s[-1]
-    slope, intercept = np.polyfit(tt, c, 1)
-    return float(intercept), float(slope)
+    # np.polyfit(tt, c, 1)'s own steps (its columns scaled, the same lstsq), without its
+    # checks: the same bits at a third less cost, at every evaluation of the tracker.
+    lhs = np.empty((len(tt), 2))
+    lhs[:, 0] = tt
+    lhs[:, 1] = 1.0
+    scale = np.sqrt((lhs * lhs).sum(axis=0))
+    lhs /= scale
+    coef = np.linalg.lstsq(lhs, c, len(tt) * _EPS)[0] / scale
+    return float(coef[1]), float(coef[0])
+
+
+_EPS = float(np.finfo(float).eps)
 
 
 def fit_circle(points_m: np.ndarray) -> tuple[float, float, float] | None:
