@@ -345,7 +345,13 @@ def exploration_figures(result: RunResult) -> dict[str, Any]:
     poly = area_polygon_en(result)
     coverage = 0.0
     if len(path) > 1:
-        swept = shapely.LineString(path).simplify(0.05).buffer(params.radius_m)
+        # Thinned first (the records are 10 a second), by plain Douglas-Peucker: as close
+        # to the whole track's figure as the topology-preserving kind (within 2e-3 of it
+        # on 18 bench missions, both), at a seventh of the cost; a buffer needs no valid
+        # line.
+        swept = (
+            shapely.LineString(path).simplify(0.05, preserve_topology=False).buffer(params.radius_m)
+        )
         coverage = float(swept.intersection(poly).area / poly.area)
     lawnmower_s = None
     if result.t:
