@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import math
 import os
+import threading
 from pathlib import Path
 
 import pytest
@@ -67,6 +68,29 @@ def test_bench_is_deterministic_whatever_the_workers(tmp_path: Path) -> None:
         assert "| round | robust |" in report and "completion >= 95 %" in report
     assert outs[0] == outs[1]
     assert outs[0].count("\n") == 1 + 3 * 2  # header + areas x trackers
+
+
+def test_bench_draws_its_examples_while_the_missions_run(tmp_path: Path) -> None:
+    outs = {}
+    for flag in ("--examples", "--no-examples"):
+        out = tmp_path / flag
+        args = ["--families", "round,none", "--seeds", "1", "--trackers", "robust", flag]
+        proc = run_cli("bench", *args, "-o", str(out))
+        assert proc.returncode == 0, proc.stderr
+        outs[flag] = out
+    png = (outs["--examples"] / "examples.png").read_bytes()
+    assert png.startswith(b"\x89PNG") and len(png) > 10_000
+    assert not (outs["--no-examples"] / "examples.png").exists()
+    for name in ("missions.csv", "report.md"):  # drawing beside them changes no mission
+        assert (outs["--examples"] / name).read_text() == (outs["--no-examples"] / name).read_text()
+
+
+def test_examples_stop_when_told(lake_suite: list[tuple[Path, Path]]) -> None:
+    from zenomission.cli.bench import _examples
+
+    stop = threading.Event()
+    stop.set()  # the bench failed: nothing more is drawn
+    assert _examples(lake_suite, "robust", None, "zeno", stop) is None
 
 
 @pytest.mark.parametrize("family", WATER_FAMILIES)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import threading
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -138,6 +140,9 @@ def command(
                 f"{suite_dir}: no suite here (expected AREA.params.yaml and AREA/*.yaml)"
             )
     jobs = [(str(p), str(s), t, explore, autopilot) for t in names for p, s in pairs]
+    default = DEFAULT_TRACKER if DEFAULT_TRACKER in names else names[0]
+    stop = threading.Event()
+    drawer = drawing = None
     progress = None
     on_result = None
     if err_console.is_terminal:
@@ -154,21 +159,27 @@ def command(
             progress.advance(task)
 
     try:
+        if examples:
+            # Drawn here while the workers run the missions (this process only waits for
+            # their rows): drawn after them, they added a quarter of a minute.
+            drawer = ThreadPoolExecutor(max_workers=1)
+            drawing = drawer.submit(_examples, pairs, default, explore, autopilot, stop)
         if scheduler is not None:
             rows = run_dask(jobs, scheduler, on_result)
         else:
             rows = run_local(jobs, workers, on_result)
+        png = drawing.result() if drawing is not None else None
     finally:
+        stop.set()  # a bench that fails does not wait for the drawing to end
+        if drawer is not None:
+            drawer.shutdown(wait=False, cancel_futures=True)
         if progress is not None:
             progress.stop()
-    default = DEFAULT_TRACKER if DEFAULT_TRACKER in names else names[0]
     write_atomic(out / "missions.csv", csv_text(rows), force=True)
     write_atomic(report_md, markdown(rows, names, default, explore, autopilot), force=True)
     write_atomic(out / "missions.json", json.dumps(rows, indent=1) + "\n", force=True)
-    if examples:
-        write_atomic(
-            out / "examples.png", _examples(pairs, default, explore, autopilot), force=True
-        )
+    if png is not None:
+        write_atomic(out / "examples.png", png, force=True)
     figures_table(
         f"targets, tracker {default} ({sum(r['tracker'] == default for r in rows)} missions)",
         [
@@ -183,9 +194,14 @@ def command(
 
 
 def _examples(
-    pairs: list[tuple[Path, Path]], tracker: str, explore: str | None, autopilot: str
-) -> bytes:
-    """One run per family (the first scenario of each on the first area), drawn in a grid."""
+    pairs: list[tuple[Path, Path]],
+    tracker: str,
+    explore: str | None,
+    autopilot: str,
+    stop: threading.Event,
+) -> bytes | None:
+    """One run per family (the first scenario of each on the first area), drawn in a grid;
+    None if ``stop`` is set before the last is drawn."""
     from zenomission.bench.report import grid_png
     from zenomission.bench.runner import family_of
     from zenomission.params import load_params
@@ -197,6 +213,8 @@ def _examples(
     images = []
     for params_path, scen_path in pairs:
         fam = family_of(scen_path)
+        if stop.is_set():
+            return None
         if fam in seen:
             continue
         seen.add(fam)
