@@ -7,9 +7,10 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from shapely.geometry import LineString, Point
+from shapely.geometry import LineString, Point, Polygon
 
 from strategies import convex_quads
 from zenomission.area import WorkArea
@@ -101,6 +102,48 @@ def test_transects_inside_the_clearance_and_end_at_recovery(quad, spacing) -> No
     assert mission.waypoints[-1].ll == params.recovery_ll_deg
     assert _inside(params, path)
     assert max(mission.leg_lengths_m()) <= 1000.0
+
+
+def _lines_one_heading(region: Polygon, heading_rad: float, spacing_m: float) -> list[np.ndarray]:
+    """sweep_lines as it was written before the headings were cut out in one call: the
+    reference the batch must equal to the bit."""
+    d = np.array([math.cos(heading_rad), math.sin(heading_rad)])
+    nrm = np.array([-d[1], d[0]])
+    pts = np.asarray(region.exterior.coords)
+    off, along = pts @ nrm, pts @ d
+    lo, hi = float(off.min()), float(off.max())
+    count = max(1, math.ceil((hi - lo) / spacing_m - 1e-9))
+    first = lo + ((hi - lo) - (count - 1) * spacing_m) / 2
+    reach = float(along.max() - along.min()) + 10.0
+    base = float(along.min()) - 5.0
+    o = first + spacing_m * np.arange(count)
+    ends = np.stack([nrm * o[:, None] + d * base, nrm * o[:, None] + d * (base + reach)], axis=1)
+    lines = []
+    for seg in shapely.intersection(shapely.linestrings(ends), region):
+        if seg.is_empty or seg.length < 1e-6:
+            continue
+        geom = seg if seg.geom_type == "LineString" else max(seg.geoms, key=lambda g: g.length)
+        coords = np.asarray(geom.coords)
+        lines.append(np.array([coords[0], coords[-1]]))
+    return lines
+
+
+@given(convex_quads(), st.floats(1.0, 30.0), st.booleans())
+@settings(max_examples=40, deadline=None)
+def test_sweep_lines_of_many_headings_are_those_of_one_at_a_time(quad, spacing, bay) -> None:  # type: ignore[no-untyped-def]
+    from zenomission.patterns.transects import sweep_lines_many
+
+    region = params_for(quad).area.polygon
+    if bay:  # a hole in it: some lines cross it in two pieces
+        c = region.centroid
+        region = region.difference(Point(c.x, c.y).buffer(0.3 * math.sqrt(region.area)))
+        region = max(getattr(region, "geoms", [region]), key=lambda g: g.area)
+    headings = [math.radians(deg) for deg in range(0, 180, 7)]
+    many = sweep_lines_many(region, headings, spacing)
+    for h, lines in zip(headings, many, strict=True):
+        expected = _lines_one_heading(region, h, spacing)
+        assert len(lines) == len(expected)
+        assert all(np.array_equal(a, b) for a, b in zip(lines, expected, strict=True))
 
 
 def test_transects_on_the_lake(lake: Params) -> None:

@@ -32,30 +32,47 @@ def sweep_lines(region: Polygon, heading_rad: float, spacing_m: float) -> list[F
     so that the margins at both sides are equal; a region narrower than one spacing
     gets a single line through its middle.
     """
-    d = np.array([math.cos(heading_rad), math.sin(heading_rad)])
-    nrm = np.array([-d[1], d[0]])
+    return sweep_lines_many(region, (heading_rad,), spacing_m)[0]
+
+
+def sweep_lines_many(
+    region: Polygon, headings_rad: Sequence[float], spacing_m: float
+) -> list[list[FloatArray]]:
+    """:func:`sweep_lines` for each of ``headings_rad`` (rad), cut out of the region in one
+    call to GEOS (the same segments, to the bit, as one heading at a time)."""
     pts = np.asarray(region.exterior.coords)
-    off = pts @ nrm
-    along = pts @ d
-    lo, hi = float(off.min()), float(off.max())
-    width = hi - lo
-    count = max(1, math.ceil(width / spacing_m - 1e-9))
-    first = lo + (width - (count - 1) * spacing_m) / 2
-    reach = float(along.max() - along.min()) + 10.0
-    base = float(along.min()) - 5.0
-    o = first + spacing_m * np.arange(count)
-    ends = np.stack([nrm * o[:, None] + d * base, nrm * o[:, None] + d * (base + reach)], axis=1)
-    lines = []
-    for seg in shapely.intersection(shapely.linestrings(ends), region):
-        if seg.is_empty or seg.length < 1e-6:
-            continue
-        coords = np.asarray(
-            seg.coords
-            if seg.geom_type == "LineString"
-            else max(seg.geoms, key=lambda g: g.length).coords
+    ends = []
+    for heading_rad in headings_rad:
+        d = np.array([math.cos(heading_rad), math.sin(heading_rad)])
+        nrm = np.array([-d[1], d[0]])
+        off = pts @ nrm
+        along = pts @ d
+        lo, hi = float(off.min()), float(off.max())
+        width = hi - lo
+        count = max(1, math.ceil(width / spacing_m - 1e-9))
+        first = lo + (width - (count - 1) * spacing_m) / 2
+        reach = float(along.max() - along.min()) + 10.0
+        base = float(along.min()) - 5.0
+        o = first + spacing_m * np.arange(count)
+        ends.append(
+            np.stack([nrm * o[:, None] + d * base, nrm * o[:, None] + d * (base + reach)], axis=1)
         )
-        lines.append(np.array([coords[0], coords[-1]]))
-    return lines
+    segs = shapely.intersection(shapely.linestrings(np.concatenate(ends)), region)
+    kept = ~shapely.is_empty(segs) & (shapely.length(segs) >= 1e-6)
+    simple = kept & (shapely.get_type_id(segs) == shapely.GeometryType.LINESTRING)
+    # A line's two ends: its first and last coordinates (a part-line's, the longest part's).
+    tips = np.full((len(segs), 2, 2), np.nan)
+    tips[simple, 0] = shapely.get_coordinates(shapely.get_point(segs[simple], 0))
+    tips[simple, 1] = shapely.get_coordinates(shapely.get_point(segs[simple], -1))
+    for k in np.flatnonzero(kept & ~simple):
+        coords = np.asarray(max(segs[k].geoms, key=lambda g: g.length).coords)
+        tips[k] = coords[0], coords[-1]
+    out: list[list[FloatArray]] = []
+    k0 = 0
+    for e in ends:
+        out.append([tips[k].copy() for k in range(k0, k0 + len(e)) if kept[k]])
+        k0 += len(e)
+    return out
 
 
 def boustrophedon(lines: list[FloatArray], flip_first: bool) -> list[FloatArray]:
@@ -174,8 +191,7 @@ def _sweeps(
     headings = {math.radians(deg) for deg in range(180)}
     headings.update(h % math.pi for h in side_headings_rad)
     out = []
-    for h in sorted(headings):
-        lines = _lines(region, h, spacing_m)
+    for lines in _lines(region, tuple(sorted(headings)), spacing_m):
         if not lines:
             continue
         variants = []
@@ -188,14 +204,17 @@ def _sweeps(
     return tuple(out)
 
 
-@functools.lru_cache(maxsize=4096)
-def _lines(region: Polygon, heading_rad: float, spacing_m: float) -> list[FloatArray]:
-    """:func:`sweep_lines`, remembered: the plain and the interleaved sweeps of a region
-    draw the same lines in every direction (read-only)."""
-    lines = sweep_lines(region, heading_rad, spacing_m)
-    for seg in lines:
-        seg.setflags(write=False)
-    return lines
+@functools.lru_cache(maxsize=64)
+def _lines(
+    region: Polygon, headings_rad: tuple[float, ...], spacing_m: float
+) -> tuple[list[FloatArray], ...]:
+    """:func:`sweep_lines_many`, remembered: the plain and the interleaved sweeps of a
+    region draw the same lines in every direction (read-only)."""
+    out = sweep_lines_many(region, headings_rad, spacing_m)
+    for lines in out:
+        for seg in lines:
+            seg.setflags(write=False)
+    return tuple(out)
 
 
 @functools.lru_cache(maxsize=64)
