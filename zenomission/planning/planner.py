@@ -27,7 +27,7 @@ import numpy as np
 import shapely
 import shapely.affinity
 from mypy_extensions import mypyc_attr
-from shapely.geometry import LineString, MultiPoint, Point, Polygon, box
+from shapely.geometry import LineString, Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import unary_union
 
@@ -1348,8 +1348,9 @@ class Planner:
         """Estimate the patch just gone round (all the way: ``completed``; from border to
         border: ``arc``) from its readings (see :mod:`zenomission.perception.patch`), keep
         it, and start afresh for the next."""
+        readings = np.asarray(self.patch_readings, dtype=float).reshape(-1, 4)
         found = estimate_patch(
-            np.asarray(self.patch_readings, dtype=float).reshape(-1, 4),
+            readings,
             100.0 * self.params.soglia,
             self.tracker.patch_estimate(self),
             self.area.polygon,
@@ -1360,10 +1361,11 @@ class Planner:
         )
         # Where the vehicle went round it (Local m): what a patch with no estimate is
         # remembered as (see remember_patch).
-        self._gone_round = MultiPoint(
-            [(a, b) for _, a, b, _ in self.patch_readings]
-        ).convex_hull.intersection(self.area.polygon)
-        self._arc_track = np.asarray(self.patch_readings, dtype=float).reshape(-1, 4)[:, 1:]
+        # shapely.multipoints, not MultiPoint: that makes a Point of each reading first.
+        self._gone_round = shapely.multipoints(readings[:, 1:3]).convex_hull.intersection(
+            self.area.polygon
+        )
+        self._arc_track = readings[:, 1:]
         self.patch_readings.clear()
         if found is not None and not found.region_m.is_empty:
             self.event(self.keep_estimate(found))
