@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from conftest import bench_summary
 from zenomission.bench.families import write_suite
@@ -120,3 +122,26 @@ def test_a_fast_boat_turns_home_from_the_last_line_without_leaving_the_area(
     doc = bench_summary(tmp_path, "noise5", "basin", "noise5_5", RobustTracker(), speed_mps=1.5)
     assert doc["score"]["max_outside_m"] == 0.0, doc["score"]
     assert doc["score"]["final_distance_to_recovery_m"] < 3.0
+
+
+@given(
+    st.lists(st.tuples(st.integers(0, 40), st.integers(0, 40)), min_size=1, max_size=300),
+    st.floats(0.25, 3.0),
+    st.floats(0.25, 3.0),
+)
+@settings(max_examples=60, deadline=None)
+def test_cells_region_is_the_union_of_the_cells_boxes(
+    cells: list[tuple[int, int]], cell_a: float, cell_b: float
+) -> None:
+    # The planner's maps as polygons (unvisited ground, a patch's cells): the boxes made
+    # in one call must merge to what one box at a time gave, to the bit.
+    from shapely.geometry import box
+    from shapely.ops import unary_union
+
+    from zenomission.planning.planner import cells_region
+
+    idx = np.array(sorted(set(cells)))
+    expected = unary_union(
+        [box(i * cell_a, j * cell_b, (i + 1) * cell_a, (j + 1) * cell_b) for i, j in idx]
+    )
+    assert cells_region(idx, cell_a, cell_b).wkb == expected.wkb

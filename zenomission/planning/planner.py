@@ -27,7 +27,7 @@ import numpy as np
 import shapely
 import shapely.affinity
 from mypy_extensions import mypyc_attr
-from shapely.geometry import LineString, Point, Polygon, box
+from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import unary_union
 
@@ -1275,7 +1275,7 @@ class Planner:
         # ground a transect would cover better; nor is a piece smaller than 2 r x 2 r.
         opening = 0.5 * self.params.radius_m
         gap = (
-            unary_union([box(i * ca, j * cb, (i + 1) * ca, (j + 1) * cb) for i, j in cells])
+            cells_region(cells, ca, cb)
             .buffer(-opening)
             .buffer(opening)
             .intersection(free)
@@ -1318,8 +1318,7 @@ class Planner:
         if len(cells) == 0:
             return Polygon()
         ca, cb = self.maps.cell_a, self.maps.cell_b
-        boxes = [box(i * ca, j * cb, (i + 1) * ca, (j + 1) * cb) for i, j in cells]
-        return unary_union(boxes)
+        return cells_region(cells, ca, cb)
 
     def remember_patch(self) -> None:
         """Keep the patch just finished. Routes keep clear of the tracker's estimate and the
@@ -1574,6 +1573,16 @@ class Planner:
         if math.dist(pts[-1], hold_pt) > 0.01:
             pts.append(hold_pt)
         return pts
+
+
+def cells_region(cells: np.ndarray, cell_a_m: float, cell_b_m: float) -> BaseGeometry:
+    """The grid cells ``cells`` (rows of (i, j) indices, cells ``cell_a_m`` x ``cell_b_m``)
+    as Local polygons (m), merged (the boxes made in one call rather than one at a time:
+    the same union)."""
+    i, j = cells[:, 0], cells[:, 1]
+    return shapely.union_all(
+        shapely.box(i * cell_a_m, j * cell_b_m, (i + 1) * cell_a_m, (j + 1) * cell_b_m)
+    )
 
 
 def drift_since(old: PatchEstimate, new: PatchEstimate) -> PatchEstimate:
