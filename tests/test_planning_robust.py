@@ -728,3 +728,12 @@ def test_the_way_home_keeps_clear_of_a_patch_whose_drift_only_its_revisits_showe
     assert doc["finished"] and doc["circumnavigation"]["completed"]
     assert doc["score"]["max_intrusion_m"] <= 1.0
     assert any(p["drift_mps"] for p in doc["patches"]), doc["patches"]
+
+
+def test_trackers_compare_and_print_whatever_their_loop() -> None:
+    # The loop's columns are an array: left out of equality (no truth value) and of repr.
+    a, b = RobustTracker(), RobustTracker()
+    assert a == b
+    a._loop_record((1.0, 2.0), 50.0)
+    assert a != b and "loop_cols" not in repr(a)
+    assert a.loop_cols[0].tolist() == [1.0, 2.0, 0.0, 0.0]

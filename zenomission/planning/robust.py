@@ -76,7 +76,7 @@ def fit_rate(t_s: np.ndarray, c: np.ndarray) -> tuple[float, float]:
         return (float(c[-1]) if len(c) else 0.0), 0.0
     tt = t_s - t_s[-1]
     # np.polyfit(tt, c, 1)'s own steps (its columns scaled, the same lstsq), without its
-    # checks: the same bits at a third less cost, at every evaluation of the tracker.
+    # checks: the same bits at a quarter less cost, at every evaluation of the tracker.
     lhs = np.empty((len(tt), 2))
     lhs[:, 0] = tt
     lhs[:, 1] = 1.0
@@ -271,7 +271,10 @@ class RobustTracker:
     #: ``loop`` as columns (a m, b m, turned rad, travelled m) in its first len(loop) rows,
     #: grown with it (see _loop_record): _loop_closed reads the whole loop at every
     #: evaluation, and converting the list each time grew with the square of its length.
-    loop_cols: np.ndarray = field(default_factory=lambda: np.empty((0, 4)))
+    #: (Out of equality and repr: an array has no truth value, and it repeats ``loop``.)
+    loop_cols: np.ndarray = field(
+        default_factory=lambda: np.empty((0, 4)), compare=False, repr=False
+    )
     #: A sub-loop whose readings were at least this fraction of the level for less than
     #: on_level_share of its length went round nothing (a spin, see _loop_closed).
     spin_fraction: float = 0.6
