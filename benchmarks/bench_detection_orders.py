@@ -47,17 +47,6 @@ Mission = dict[int, tuple[float, float | None]]
 BUDGETS = (0.0, 0.06, 0.10, 0.15)
 
 
-def interleave(lines: list[np.ndarray], k: int, backwards: bool) -> list[np.ndarray]:
-    """Lines k apart first, then the next k apart the other way, and so on (passes in
-    the residues' order, or its reverse)."""
-    residues = range(k)[::-1] if backwards else range(k)
-    order: list[int] = []
-    for j, res in enumerate(residues):
-        idx = list(range(res, len(lines), k))
-        order += idx[::-1] if j % 2 else idx
-    return [lines[i] for i in order]
-
-
 def sweeps(region: Polygon, spacing_m: float, sides: tuple[float, ...], k: int) -> Sweeps:
     """Every direction's k-interleaved trips, as the planner's search holds them
     (transects' own private helpers: the same search, another line order)."""
@@ -70,7 +59,7 @@ def sweeps(region: Polygon, spacing_m: float, sides: tuple[float, ...], k: int) 
         for base in (lines, lines[::-1]):
             for backwards in (False, True) if k > 1 else (False,):
                 for flip in (False, True):
-                    order = interleave(list(base), k, backwards)
+                    order = transects.interleaved(list(base), k, backwards)
                     variants.append(transects._Sweep(transects.boustrophedon(order, flip)))
         out.append(tuple(variants))
     return tuple(out)

@@ -254,3 +254,17 @@ def test_backup_never_comes_within_the_margin(
         return
     _check_backup(lake, mission, patch, margin)
     assert math.isfinite(mission.length_m())
+
+
+def test_interleaved_orders() -> None:
+    from zenomission.patterns.transects import interleaved
+
+    lines = [np.array([[float(i), 0.0], [float(i), 1.0]]) for i in range(7)]
+
+    def order(k: int = 2, backwards: bool = False) -> list[int]:
+        return [int(seg[0, 0]) for seg in interleaved(lines, k, backwards)]
+
+    assert order() == [0, 2, 4, 6, 5, 3, 1]  # what the online lawnmower flies
+    assert order(k=3) == [0, 3, 6, 4, 1, 2, 5]
+    assert order(k=3, backwards=True) == [2, 5, 4, 1, 0, 3, 6]
+    assert order(k=1) == list(range(7))

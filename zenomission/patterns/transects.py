@@ -85,12 +85,18 @@ def boustrophedon(lines: list[FloatArray], flip_first: bool) -> list[FloatArray]
     return pts
 
 
-def interleaved(lines: list[FloatArray]) -> list[FloatArray]:
-    """The lines in the order 0, 2, 4, ... then ..., 5, 3, 1: the first half of the trip
-    crosses the whole area with lines twice as far apart (a patch is met in about half the
-    time a plain lawnmower takes, on average), the second fills in between and ends
-    beside the first line."""
-    return lines[0::2] + lines[1::2][::-1]
+def interleaved(lines: list[FloatArray], k: int = 2, backwards: bool = False) -> list[FloatArray]:
+    """The lines every ``k``-th first, then the next ``k``-th the other way, and so on
+    (``backwards``: the passes from the last residue). For k = 2: 0, 2, 4, ... then ...,
+    5, 3, 1: the first half of the trip crosses the whole area with lines twice as far
+    apart (a patch is met in about half the time a plain lawnmower takes, on average),
+    the second fills in between and ends beside the first line."""
+    residues = range(k)[::-1] if backwards else range(k)
+    out: list[FloatArray] = []
+    for j, res in enumerate(residues):
+        part = lines[res::k]
+        out += part[::-1] if j % 2 else part
+    return out
 
 
 def _path_length(pts: list[FloatArray]) -> float:
