@@ -268,3 +268,62 @@ def test_interleaved_orders() -> None:
     assert order(k=3) == [0, 3, 6, 4, 1, 2, 5]
     assert order(k=3, backwards=True) == [2, 5, 4, 1, 0, 3, 6]
     assert order(k=1) == list(range(7))
+
+
+def test_coarse_first_orders() -> None:
+    from zenomission.patterns.transects import coarse_first
+
+    lines = [np.array([[float(i), 0.0], [float(i), 1.0]]) for i in range(10)]
+
+    def order(k: int = 4, first: int = 0) -> list[int]:
+        return [int(seg[0, 0]) for seg in coarse_first(lines, k, first)]
+
+    assert order() == [0, 4, 8, 9, 7, 6, 5, 3, 2, 1]  # what the online lawnmower flies
+    assert order(first=1) == [1, 5, 9, 8, 7, 6, 4, 3, 2, 0]  # ends on the last line
+    assert order(k=2) == [0, 2, 4, 6, 8, 9, 7, 5, 3, 1]
+    assert order(k=1) == list(range(10))
+    assert order(k=20) == [0, *range(9, 0, -1)]
+
+
+@given(st.integers(0, 40), st.integers(1, 8), st.data())
+def test_coarse_first_flies_every_line_once(n: int, k: int, data: st.DataObject) -> None:
+    from zenomission.patterns.transects import coarse_first
+
+    first = data.draw(st.integers(0, k - 1))
+    lines = [np.array([[float(i), 0.0], [float(i), 1.0]]) for i in range(n)]
+    got = [int(seg[0, 0]) for seg in coarse_first(lines, k, first)]
+    assert sorted(got) == list(range(n))
+    coarse = list(range(first, n, k)) if k > 1 else list(range(n))
+    assert got[: len(coarse)] == coarse
+    # The second pass comes back over the others, in order.
+    rest = got[len(coarse) :]
+    assert rest == sorted(rest, reverse=True)
+
+
+@pytest.mark.parametrize("k", [1, 4])
+def test_sweeps_fly_the_lines_as_boustrophedon_does(k: int) -> None:
+    import math
+
+    from conftest import TEMPLATE
+    from zenomission.params import load_params
+    from zenomission.patterns import transects as tr
+
+    lake = load_params(TEMPLATE).params
+    assert lake is not None
+    region = lake.area.inner(1.0)
+    sides = tuple(tr.side_headings_rad(lake))
+    headings = sorted({math.radians(d) for d in range(180)} | {h % math.pi for h in sides})
+    every = [lines for lines in tr._lines(region, tuple(headings), 6.0) if lines]
+    sweeps = tr._sweeps(region, 6.0, sides, k)
+    assert len(every) == len(sweeps)
+    for lines, variants in zip(every, sweeps, strict=True):
+        expected = [
+            np.asarray(tr.boustrophedon(tr.coarse_first(order, k, first), flip))
+            for order in (lines, lines[::-1])
+            for first in range(k)
+            for flip in (False, True)
+        ]
+        assert len(variants) == len(expected)
+        for sweep, pts in zip(variants, expected, strict=True):
+            assert np.array_equal(sweep.pts, pts)
+            assert sweep.length_m == float(np.hypot(*np.diff(pts, axis=0).T).sum())

@@ -74,6 +74,25 @@ def test_slowing_down_on_the_way_round_a_patch_keeps_the_route_round_it(tmp_path
     assert doc["score"]["max_intrusion_m"] <= 1.0, doc["score"]
 
 
+def test_a_patch_beside_the_line_is_looked_for_there(tmp_path: Path) -> None:
+    """The bench's basin round_4: its first line passes the patch with readings up to
+    14 %, short of sogliaAvvicinamento (40 %); without looking, the lawnmower met the
+    patch only at 2234 s, on a line flown on the way back. Looking 2 r to either side of
+    where the readings peaked, it is met at once, and the mission costs no more than a
+    percent: the vehicle goes on along the line it left (resumed from the nearest leg
+    instead, off the line, it skipped to the next line's and swept the gap later, 13 %
+    longer)."""
+    looking = bench_summary(tmp_path / "a", "round", "basin", "round_4", RobustTracker())
+    plain = bench_summary(
+        tmp_path / "b", "round", "basin", "round_4", RobustTracker(look_beside=False)
+    )
+    assert plain["detection_t_s"] > 2000.0
+    assert looking["detection_t_s"] < 300.0
+    assert looking["duration_s"] <= 1.01 * plain["duration_s"]
+    assert looking["exploration"]["area_coverage"] >= 0.95
+    assert looking["score"]["contour_coverage"] >= 0.95
+
+
 def test_an_exploration_list_ends_slowly_enough_to_turn_at_its_end(lake: Params) -> None:
     """At 1.5 m/s the last stretch of every exploration list is flown at the speed that
     stops within ARRIVAL_COAST_M (a braking waypoint added where it starts, once: a list

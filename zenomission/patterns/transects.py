@@ -12,6 +12,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
+from typing import TypeVar
 
 import numpy as np
 import shapely
@@ -23,6 +24,8 @@ from zenomission.geo import FloatArray
 from zenomission.mission import Mission
 from zenomission.params import Params
 from zenomission.patterns.common import build_mission
+
+T = TypeVar("T")
 
 
 def sweep_lines(region: Polygon, heading_rad: float, spacing_m: float) -> list[FloatArray]:
@@ -99,8 +102,16 @@ def interleaved(lines: list[FloatArray], k: int = 2, backwards: bool = False) ->
     return out
 
 
-def _path_length(pts: list[FloatArray]) -> float:
-    return float(np.hypot(*np.diff(np.asarray(pts), axis=0).T).sum()) if len(pts) > 1 else 0.0
+def coarse_first(lines: list[T], k: int = 4, first: int = 0) -> list[T]:
+    """Every ``k``-th line from line ``first``, then all the others on the way back (for
+    k = 4, first = 0: 0, 4, 8, ... then ..., 7, 6, 5, 3, 2, 1). The first pass crosses
+    the whole area with lines k times as far apart, so a patch wider than that is met on
+    it; the second fills the gaps, neighbour by neighbour, and ends beside the first
+    line. Each pass crosses the area once, so its turns cost about as much whatever k
+    (least when the first pass ends on the last line: the right ``first``)."""
+    if k < 2:
+        return list(lines)
+    return lines[first::k] + [seg for i, seg in enumerate(lines) if (i - first) % k][::-1]
 
 
 #: ``plan --pattern transects``: its lines must come within r of this share of the work
@@ -116,6 +127,7 @@ def shortest_sweep(
     side_headings_rad: Sequence[float] = (),
     cover: tuple[WorkArea, float, float] | None = None,
     interleave_within: float | None = None,
+    coarse_k: int = 4,
 ) -> list[FloatArray]:
     """The back-and-forth points (Local m) over ``region``, lines ``spacing_m`` apart, whose
     trip start -> lines -> end is shortest: the direction tried every degree and along
@@ -123,8 +135,8 @@ def shortest_sweep(
     ``cover`` (the work area, r in m, a share) only the directions whose lines come within
     r of that share of it count (in a long thin area the shortest trip may run the lines
     askew and leave its ends unseen). With ``interleave_within`` (a fraction) the lines
-    are flown :func:`interleaved` if that trip is at most that much longer. Empty if no
-    line fits."""
+    are flown :func:`coarse_first`, every ``coarse_k``-th first, if that trip (in its
+    own shortest direction) is at most that much longer. Empty if no line fits."""
     pts = _shortest_sweep(
         region,
         (float(start_local_m[0]), float(start_local_m[1])),
@@ -133,6 +145,7 @@ def shortest_sweep(
         tuple(float(h) for h in side_headings_rad),
         cover,
         interleave_within,
+        coarse_k,
     )
     return [p.copy() for p in pts]
 
@@ -146,6 +159,7 @@ def _shortest_sweep(
     side_headings_rad: tuple[float, ...],
     cover: tuple[WorkArea, float, float] | None,
     interleave_within: float | None,
+    coarse_k: int,
 ) -> tuple[FloatArray, ...]:
     """:func:`shortest_sweep` on hashable arguments, remembered: the search over 180
     directions is the costliest step of starting a mission, and a bench or a sweep starts
@@ -157,7 +171,7 @@ def _shortest_sweep(
     chosen = plain[1]
     if interleave_within is not None:
         other = _shortest(
-            region, start, end, _sweeps(region, spacing_m, side_headings_rad, True), cover
+            region, start, end, _sweeps(region, spacing_m, side_headings_rad, coarse_k), cover
         )
         if other is not None and other[0] <= (1.0 + interleave_within) * plain[0]:
             chosen = other[1]
@@ -170,16 +184,39 @@ class _Sweep:
     """One way of flying a direction's lines: its points (Local m), their length (m), and
     the shares of work areas within r of it, as they are asked for."""
 
-    def __init__(self, pts: list[FloatArray]) -> None:
-        self.pts = pts
-        self.length_m = _path_length(pts)
+    def __init__(self, pts: FloatArray, length_m: float) -> None:
+        self.pts = pts  # (N, 2), read-only
+        self.length_m = length_m
         self._coverage: dict[tuple[WorkArea, float], float] = {}
+
+    @classmethod
+    def of(cls, pts: FloatArray) -> _Sweep:
+        """The sweep through ``pts`` ((N, 2) Local m), its length measured."""
+        steps = np.hypot(*np.diff(pts, axis=0).T)
+        pts.setflags(write=False)
+        return cls(pts, float(steps.sum()) if len(pts) > 1 else 0.0)
+
+    @classmethod
+    def flying(
+        cls, ends: FloatArray, orders: Sequence[Sequence[int]], flips: Sequence[bool]
+    ) -> list[_Sweep]:
+        """The sweeps flying the lines ``ends`` ((n, 2, 2): each line's two ends) in each
+        of ``orders`` (indices), back and forth, the first reversed where ``flips``:
+        what :func:`boustrophedon` makes of them, in one array operation (the lengths
+        the same floats as :meth:`of`'s: each row summed alone)."""
+        seg = ends[np.asarray(orders, dtype=int)]  # (V, n, 2, 2)
+        n = seg.shape[1]
+        forward = (np.arange(n) % 2 == 0)[None, :] != np.asarray(flips, dtype=bool)[:, None]
+        pts = np.where(forward[:, :, None, None], seg, seg[:, :, ::-1]).reshape(len(seg), 2 * n, 2)
+        pts.setflags(write=False)
+        steps = np.hypot(pts[:, 1:, 0] - pts[:, :-1, 0], pts[:, 1:, 1] - pts[:, :-1, 1])
+        return [cls(p, float(row.sum())) for p, row in zip(pts, steps, strict=True)]
 
     def coverage(self, area: WorkArea, radius_m: float) -> float:
         """Share (0..1) of ``area`` within ``radius_m`` (m) of the points."""
         key = (area, radius_m)
         if key not in self._coverage:
-            self._coverage[key] = area.path_coverage(np.asarray(self.pts), radius_m, quad_segs=4)
+            self._coverage[key] = area.path_coverage(self.pts, radius_m, quad_segs=4)
         return self._coverage[key]
 
 
@@ -188,10 +225,11 @@ def _sweeps(
     region: Polygon,
     spacing_m: float,
     side_headings_rad: tuple[float, ...],
-    interleave: bool = False,
+    coarse_k: int = 1,
 ) -> tuple[tuple[_Sweep, ...], ...]:
     """For each direction tried (every degree and along the sides, in heading order, those
-    whose lines fit): its lines flown in either order, the first either way. What does
+    whose lines fit): its lines flown in either order (:func:`coarse_first` with
+    ``coarse_k`` > 1, from each of the first k lines), the first either way. What does
     not depend on the launch and recovery points, remembered: missions launched from
     many places over one area share it."""
     headings = {math.radians(deg) for deg in range(180)}
@@ -200,13 +238,14 @@ def _sweeps(
     for lines in _lines(region, tuple(sorted(headings)), spacing_m):
         if not lines:
             continue
-        variants = []
-        for order in (lines, lines[::-1]):
-            if interleave:
-                order = interleaved(order)
-            for flip in (False, True):
-                variants.append(_Sweep(boustrophedon(order, flip)))
-        out.append(tuple(variants))
+        orders, flips = [], []
+        for order in (list(range(len(lines))), list(range(len(lines)))[::-1]):
+            for first in range(max(1, coarse_k)):
+                arranged = coarse_first(order, coarse_k, first)
+                for flip in (False, True):
+                    orders.append(arranged)
+                    flips.append(flip)
+        out.append(tuple(_Sweep.flying(np.asarray(lines), orders, flips)))
     return tuple(out)
 
 

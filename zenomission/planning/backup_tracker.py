@@ -34,6 +34,7 @@ class BackupTracker:
     sweep_unvisited: bool = False
     exploration: str = "clessidra-rombo"
     exploration_inset_m: float = 1.0
+    look_beside: bool = False
     margin_m: float = 2.0
     min_radius_factor: float = 3.0
     estimate: BaseGeometry | None = None

@@ -57,9 +57,14 @@ from zenomission.route import Router, into, out_or_outward
 EXPLORATIONS = ("transects", "clessidra-rombo")
 #: What the exploration missed is swept only if it is at least this share of the area.
 SWEEP_MIN_FRACTION = 0.02
-#: The online lawnmower flies every other line first (a patch is met in about half the
-#: time) when that trip is at most this much longer than the plain lawnmower's.
-INTERLEAVE_WITHIN = 0.06
+#: The online lawnmower flies every COARSE_K-th line first and the others on the way
+#: back (``transects.coarse_first``) when that trip is at most this much longer than the
+#: plain lawnmower's (or shorter: it ends beside its first line).
+INTERLEAVE_WITHIN = 0.08
+#: Lines 2 r x COARSE_K apart on the first pass: on the bench suite's patches the median
+#: distance flown to a reading at sogliaAvvicinamento falls from 553 m (plain) to 224 m
+#: (``benchmarks/bench_detection_orders.py``; 360 m every other line first).
+COARSE_K = 4
 #: The online lawnmower's lines come within r of this share of the area (the vehicle's
 #: true path, which rounds the corners, a little less: the bench asks for 95 %).
 EXPLORE_COVERAGE = 0.97
@@ -155,6 +160,12 @@ WARY_CLEAR_FRACTION = 0.25
 WARY_RISE_BRAKING_M = 2.0
 WARY_RISE_SIGMAS = 3.0
 WARY_RISE_MIN_PCT = 1.5
+#: Exploring with a tracker that has ``look_beside``: readings whose 1 s mean rose past
+#: LOOK_FRACTION of sogliaAvvicinamento and fell back without reaching it passed a patch
+#: beside the line. The vehicle goes back to where they peaked and looks 2 r to the side
+#: (each side the map has not covered, inside the area), then goes on along the line: the
+#: next line would meet the patch only after the rest of this one and the turn.
+LOOK_FRACTION = 0.25
 
 
 @dataclass(frozen=True)
@@ -196,7 +207,9 @@ class Tracker(Protocol):
     shortest path that keeps clear of every patch found); ``resume_after`` says whether
     exploration resumes after a patch (several patches); ``sweep_unvisited`` whether the
     part of the area the exploration missed is swept before giving up; ``exploration`` the
-    pattern explored with (a name in :data:`EXPLORATIONS`).
+    pattern explored with (a name in :data:`EXPLORATIONS`); ``look_beside`` whether the
+    vehicle looks beside its line where the readings rose and fell short of
+    sogliaAvvicinamento (see LOOK_FRACTION).
     """
 
     name: str
@@ -205,6 +218,7 @@ class Tracker(Protocol):
     sweep_unvisited: bool
     exploration: str
     exploration_inset_m: float
+    look_beside: bool
 
     def detect(self, planner: Planner) -> Fly | None:
         """During exploration, at each map inspection: the first tracking leg, or None."""
@@ -302,6 +316,15 @@ class Planner:
         self.current = CurrentEstimate(params.speed_mps)
         #: Exploring at the contour speed (readings rising, see WARY_LEAD_S).
         self.wary = False
+        #: The 1 s mean of the readings at its highest since it passed LOOK_FRACTION of
+        #: sogliaAvvicinamento: (percent, Local a, b m where, heading rad of the track).
+        self._look_peak: tuple[float, float, float, float] | None = None
+        #: Where the vehicle has looked beside its line (Local m).
+        self._looked: list[tuple[float, float]] = []
+        #: The last look's point (Local m) and the exploration waypoint the vehicle was
+        #: flying to then: the one it is still flying to while within 2 r of that point
+        #: (off the line, the nearest leg may be the next line's, far ahead in the list).
+        self._look_resume: tuple[tuple[float, float], int] | None = None
         self._wary_t = 0.0
         #: The exploration list last uploaded, and where the vehicle was then (Local m).
         self._sent: tuple[Waypoint, ...] = ()
@@ -750,6 +773,7 @@ class Planner:
             leg = self.tracker.detect(self)
             if leg is not None:
                 self.wary = False
+                self._look_peak = None
                 self._going_round_again = moved
                 if moved:
                     self.revisits += 1
@@ -759,6 +783,8 @@ class Planner:
                     self.outcome.detection_t_s = self.t_s
                 self.event("patch detected")
                 self.fly(leg)
+            elif self.tracker.look_beside:
+                self._check_look()
         elif (
             self.phase in ("approach", "circumnavigate", "reverse")
             and not self.silent
@@ -767,6 +793,63 @@ class Planner:
             step = self.tracker.update(self)
             if step is not None:
                 self._apply(step)
+
+    def _check_look(self) -> None:
+        """Exploring, at a map inspection: follow the readings' 1 s mean past LOOK_FRACTION
+        of sogliaAvvicinamento, and when it falls back under it, look beside the line
+        where it peaked (:meth:`_look`)."""
+        window = [r for r in self.recent if r[0] >= self.t_s - 1.0]
+        if len(window) < 5:
+            return
+        mean = sum(r[1] for r in window) / len(window)
+        if mean >= LOOK_FRACTION * 100.0 * self.params.soglia_avvicinamento:
+            if self._look_peak is None or mean > self._look_peak[0]:
+                a = sum(r[2] for r in window) / len(window)
+                b = sum(r[3] for r in window) / len(window)
+                heading = math.atan2(window[-1][3] - window[0][3], window[-1][2] - window[0][2])
+                self._look_peak = (mean, a, b, heading)
+            return
+        peak, self._look_peak = self._look_peak, None
+        if peak is not None:
+            self._look(*peak)
+
+    def _look(self, c_pct: float, a_m: float, b_m: float, heading_rad: float) -> None:
+        """Go back to Local (a, b) m, where the readings peaked at ``c_pct`` on a track
+        along ``heading_rad``, look 2 r to each side of it the map has not covered and
+        that is inside the area, and go on with the exploration. Not where it has looked
+        already, nor beside a patch gone round (its own fringe)."""
+        here = (a_m, b_m)
+        side_m = 2.0 * self.params.radius_m
+        if any(math.dist(here, p) < 2.0 * side_m for p in self._looked):
+            return
+        if not self.patches.is_empty and self.patches.distance(Point(here)) < 2.0 * side_m:
+            return
+        self._looked.append(here)
+        free = self.area.inner(self.keep_m)
+        covered = self.maps.covered
+        ca, cb = self.maps.cell_a, self.maps.cell_b
+        sides: list[tuple[float, float]] = []
+        for sign in (1.0, -1.0):
+            p = (
+                a_m - sign * side_m * math.sin(heading_rad),
+                b_m + sign * side_m * math.cos(heading_rad),
+            )
+            i, j = int(p[0] // ca), int(p[1] // cb)
+            seen = 0 <= i < covered.shape[0] and 0 <= j < covered.shape[1] and covered[i, j]
+            if not seen and free.covers(Point(p)):
+                sides.append(p)
+        if not sides:
+            return
+        rest = [tuple(self.area.to_local(w.ll)) for w in self.remaining_exploration()]
+        self._look_resume = (here, self.explore_k)
+        detour: list[tuple[float, float]] = []
+        for p in sides:
+            detour += [p, here]
+        self.event(
+            f"readings up to {c_pct:.0f} % beside the line: looking {side_m:g} m to "
+            + ("either side" if len(sides) == 2 else "the side not yet covered")
+        )
+        self.explore_through(detour + rest)
 
     def tick(self, t_s: float) -> None:
         """Advance the planner's own logic at time ``t_s`` (s)."""
@@ -851,6 +934,7 @@ class Planner:
                     sides,
                     cover=(self.area, self.params.radius_m, EXPLORE_COVERAGE),
                     interleave_within=INTERLEAVE_WITHIN,
+                    coarse_k=COARSE_K,
                 )
                 return [(float(p[0]), float(p[1])) for p in pts]
 
@@ -1026,6 +1110,11 @@ class Planner:
         """Index of the exploration waypoint the vehicle is flying to (see :meth:`_leg_ahead`).
         Taken when exploration is left, on the leg itself: after going round a patch, the
         vehicle may be as near a leg already flown as the one it left."""
+        if self._look_resume is not None:
+            looked_at, k = self._look_resume
+            if math.dist(self.pos_local, looked_at) <= 2.0 * self.params.radius_m + 1.0:
+                return k
+            self._look_resume = None
         return self._leg_ahead(
             np.array([self.area.to_local(w.ll) for w in self.exploration]), self.explore_k
         )

@@ -187,6 +187,7 @@ class RobustTracker:
     sweep_unvisited: bool = True
     exploration: str = "transects"
     exploration_inset_m: float = 1.0
+    look_beside: bool = True
     level_fraction: float = 0.85
     window_s: float = 2.0
     omega_max_rps: float = math.radians(20.0)

@@ -169,6 +169,7 @@ class SeedTracker:
     sweep_unvisited: bool = False
     exploration: str = "clessidra-rombo"
     exploration_inset_m: float = 0.0
+    look_beside: bool = False
     start: tuple[float, float] | None = None
     yaws_rad: list[float] = field(default_factory=list)
     last: tuple[tuple[float, float], tuple[float, float]] | None = None  # (O0, O1) of the last step
