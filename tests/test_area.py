@@ -80,3 +80,33 @@ def test_contains_and_signed_distance() -> None:
     assert area.distance_to_border_m(*centre) > 10
     assert not area.contains_local(-5.0, -5.0)
     assert area.distance_to_border_m(-5.0, -5.0) < 0
+
+
+def test_path_coverage_of_a_path_that_runs_back_along_itself() -> None:
+    """The small test area's sweeps flown every 4th line first: on the way back the path
+    runs along its own turns, and GEOS draws some of those paths' buffers as
+    self-intersecting polygons (the bench's intersection with the area then raised a
+    TopologyException). The share comes from the union of the segments' buffers: the
+    same region, within what drawing arcs with 4 segments a quarter circle costs."""
+    import shapely
+
+    from conftest import DATA
+    from zenomission.params import load_params
+    from zenomission.patterns import transects
+
+    params = load_params(DATA / "small" / "small.yaml").params
+    assert params is not None
+    area, r = params.area, params.radius_m
+    sides = tuple(transects.side_headings_rad(params))
+    checked = 0
+    for variants in transects._sweeps(area.inner(0.5), 2 * r, sides, 4):
+        for sweep in variants:
+            if shapely.LineString(sweep.pts).buffer(r, quad_segs=4).is_valid:
+                continue
+            checked += 1
+            pts = sweep.pts
+            segments = shapely.linestrings(np.stack([pts[:-1], pts[1:]], axis=1))
+            fine = shapely.union_all(shapely.buffer(segments, r, quad_segs=64))
+            expected = fine.intersection(area.polygon).area / area.area_m2
+            assert abs(area.path_coverage(pts, r, quad_segs=4) - expected) < 0.005
+    assert checked > 0  # the case this test is about is still there

@@ -207,7 +207,15 @@ class WorkArea:
         if len(path_local_m) == 0:
             return 0.0
         geom = Point(path_local_m[0]) if len(path_local_m) == 1 else LineString(path_local_m)
-        covered = shapely.intersection(geom.buffer(radius_m, quad_segs=quad_segs), self.polygon)
+        reach = geom.buffer(radius_m, quad_segs=quad_segs)
+        if not reach.is_valid:
+            # GEOS can draw a path that runs back along itself (a lawnmower's turns flown
+            # again on the way back) as a self-intersecting polygon. The union of its
+            # segments' buffers is the same region (round joins), and valid.
+            pts = np.asarray(path_local_m, dtype=float)
+            segments = shapely.linestrings(np.stack([pts[:-1], pts[1:]], axis=1))
+            reach = shapely.union_all(shapely.buffer(segments, radius_m, quad_segs=quad_segs))
+        covered = shapely.intersection(reach, self.polygon)
         return float(covered.area / self.polygon.area)
 
 
