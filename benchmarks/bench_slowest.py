@@ -1,12 +1,18 @@
 """The slowest bench mission's speed: simulated seconds per wall second, whole process.
 
-    python benchmarks/bench_slowest.py [--runs N]
+    python benchmarks/bench_slowest.py [--runs N] [--mission AREA/SCENARIO]
 
-The bench suite's slowest mission (the basin's polygon scenario of seed 4, robust
-tracker: about 97 minutes simulated, a star-shaped patch with a filament gone round)
-run as ``bench`` runs it (``zenomission.bench.runner.run_mission``: the simulation and
-its scoring), in a fresh Python process each time, start-up and imports included. The
+The bench suite's slowest mission, run as ``bench`` runs it
+(``zenomission.bench.runner.run_mission``: the simulation and its scoring, robust
+tracker), in a fresh Python process each time, start-up and imports included. The
 issue asks for at least 4000 x. Prints each run, the least and the median.
+
+The default is the slowest in wall time of ``bench --families all --seeds 7``: the
+basin's polygon_0 (90 minutes simulated, a polygon patch: each reading is a distance to
+its boundary) since the exploration flies every 4th line first and looks beside its
+lines; it was the basin's polygon_4 before (97 minutes then, 69 now). The longest in
+simulated time, the basin's current_3 (91 minutes), runs faster: blobs are cheaper.
+``sort -t, -k14 -g missions.csv`` lists a bench's missions by mission time.
 """
 
 from __future__ import annotations
@@ -33,15 +39,18 @@ print(json.dumps(row["mission_time_s"]))
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5, help="fresh processes to time")
+    parser.add_argument(
+        "--mission", default="basin/polygon_0", help="the bench mission, AREA/FAMILY_SEED"
+    )
     args = parser.parse_args()
+    area, stem = args.mission.split("/")
+    family, seed = stem.rsplit("_", 1)
     # The package's bytecode, as an installed package has it (see bench_simulate.py).
     package = Path(__import__("zenomission").__file__).parent
     subprocess.run([sys.executable, "-m", "compileall", "-q", str(package)], check=True)
     with tempfile.TemporaryDirectory() as tmp:
-        pairs = write_suite(Path(tmp) / "suite", ("polygon",), seeds=5)
-        params, scen = next(
-            (p, s) for p, s in pairs if s.parent.name == "basin" and s.stem == "polygon_4"
-        )
+        pairs = write_suite(Path(tmp) / "suite", (family,), seeds=int(seed) + 1)
+        params, scen = next((p, s) for p, s in pairs if s.parent.name == area and s.stem == stem)
         walls = []
         simulated = 0.0
         for k in range(args.runs):

@@ -93,6 +93,18 @@ def test_a_patch_beside_the_line_is_looked_for_there(tmp_path: Path) -> None:
     assert looking["score"]["contour_coverage"] >= 0.95
 
 
+def test_a_look_long_flown_leaves_no_resume_point_behind(tmp_path: Path) -> None:
+    """The bench's basin noise5_5: three looks beside the line find nothing (readings of
+    10-11 % in 5 % noise); the patch is met at 2556 s, on a line flown on the way back
+    within 2 r of a look's point. That look's resume point, kept until then, sent the
+    vehicle back to the waypoint it was flying to at the time of the look, and it flew the
+    lines between again: 5970 s. Dropped once the vehicle is back on its line, the mission
+    takes 4085 s."""
+    doc = bench_summary(tmp_path, "noise5", "basin", "noise5_5", RobustTracker())
+    assert doc["finished"] and doc["patch_found"]
+    assert doc["duration_s"] < 4500.0, doc["duration_s"]
+
+
 def test_an_exploration_list_ends_slowly_enough_to_turn_at_its_end(lake: Params) -> None:
     """At 1.5 m/s the last stretch of every exploration list is flown at the speed that
     stops within ARRIVAL_COAST_M (a braking waypoint added where it starts, once: a list

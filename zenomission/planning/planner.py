@@ -316,16 +316,17 @@ class Planner:
         self.current = CurrentEstimate(params.speed_mps)
         #: Exploring at the contour speed (readings rising, see WARY_LEAD_S).
         self.wary = False
+        self._wary_t = 0.0
         #: The 1 s mean of the readings at its highest since it passed LOOK_FRACTION of
         #: sogliaAvvicinamento: (percent, Local a, b m where, heading rad of the track).
         self._look_peak: tuple[float, float, float, float] | None = None
         #: Where the vehicle has looked beside its line (Local m).
         self._looked: list[tuple[float, float]] = []
-        #: The last look's point (Local m) and the exploration waypoint the vehicle was
-        #: flying to then: the one it is still flying to while within 2 r of that point
-        #: (off the line, the nearest leg may be the next line's, far ahead in the list).
-        self._look_resume: tuple[tuple[float, float], int] | None = None
-        self._wary_t = 0.0
+        #: The look being flown: its detour (Local m) and the exploration waypoint the
+        #: vehicle was flying to when it left the line. Off the line, the nearest leg may
+        #: be the next line's, far ahead in the list: while within 2 r of the detour, the
+        #: vehicle is still flying to that waypoint.
+        self._look_resume: tuple[LineString, int] | None = None
         #: The exploration list last uploaded, and where the vehicle was then (Local m).
         self._sent: tuple[Waypoint, ...] = ()
         self._sent_from = (0.0, 0.0)
@@ -798,6 +799,11 @@ class Planner:
         """Exploring, at a map inspection: follow the readings' 1 s mean past LOOK_FRACTION
         of sogliaAvvicinamento, and when it falls back under it, look beside the line
         where it peaked (:meth:`_look`)."""
+        if (
+            self._look_resume is not None
+            and self._look_resume[0].distance(Point(self.pos_local)) > 2.0 * self.params.radius_m
+        ):
+            self._look_resume = None  # the look flown: back on the line, and on along it
         window = [r for r in self.recent if r[0] >= self.t_s - 1.0]
         if len(window) < 5:
             return
@@ -841,10 +847,10 @@ class Planner:
         if not sides:
             return
         rest = [tuple(self.area.to_local(w.ll)) for w in self.remaining_exploration()]
-        self._look_resume = (here, self.explore_k)
         detour: list[tuple[float, float]] = []
         for p in sides:
             detour += [p, here]
+        self._look_resume = (LineString([self.pos_local, *detour]), self.explore_k)
         self.event(
             f"readings up to {c_pct:.0f} % beside the line: looking {side_m:g} m to "
             + ("either side" if len(sides) == 2 else "the side not yet covered")
@@ -1111,10 +1117,10 @@ class Planner:
         Taken when exploration is left, on the leg itself: after going round a patch, the
         vehicle may be as near a leg already flown as the one it left."""
         if self._look_resume is not None:
-            looked_at, k = self._look_resume
-            if math.dist(self.pos_local, looked_at) <= 2.0 * self.params.radius_m + 1.0:
-                return k
+            detour, k = self._look_resume
             self._look_resume = None
+            if detour.distance(Point(self.pos_local)) <= 2.0 * self.params.radius_m:
+                return k
         return self._leg_ahead(
             np.array([self.area.to_local(w.ll) for w in self.exploration]), self.explore_k
         )
