@@ -49,7 +49,7 @@ from zenomission.sim.field import Field
 from zenomission.sim.scenario import require_scenario
 
 KS = (2, 3, 4, 5, 6)
-ORDERS: dict[str, Callable[[list[np.ndarray], int], list[np.ndarray]]] = {
+ORDERS: dict[str, Callable[[list[int], int, int], list[int]]] = {
     "interleaved": lambda lines, k, first: transects.interleaved(lines, k, first % 2 == 1),
     "coarse-first": transects.coarse_first,
 }
@@ -70,14 +70,14 @@ def sweeps(
     for lines in transects.sweep_lines_many(region, headings, spacing_m):
         if not lines:
             continue
-        variants: list[transects._Sweep] = []
-        for base in (lines, lines[::-1]):
+        orders: list[list[int]] = []
+        flips: list[bool] = []
+        for base in (list(range(len(lines))), list(range(len(lines)))[::-1]):
             for first in range(k):
                 for flip in (False, True):
-                    ordered = arrange(list(base), k, first)
-                    points = np.asarray(transects.boustrophedon(ordered, flip))
-                    variants.append(transects._Sweep.of(points))
-        out.append(tuple(variants))
+                    orders.append(arrange(base, k, first))
+                    flips.append(flip)
+        out.append(tuple(transects._Sweep.flying(np.asarray(lines), orders, flips)))
     return tuple(out)
 
 

@@ -88,14 +88,14 @@ def boustrophedon(lines: list[FloatArray], flip_first: bool) -> list[FloatArray]
     return pts
 
 
-def interleaved(lines: list[FloatArray], k: int = 2, backwards: bool = False) -> list[FloatArray]:
+def interleaved(lines: list[T], k: int = 2, backwards: bool = False) -> list[T]:
     """The lines every ``k``-th first, then the next ``k``-th the other way, and so on
     (``backwards``: the passes from the last residue). For k = 2: 0, 2, 4, ... then ...,
     5, 3, 1: the first half of the trip crosses the whole area with lines twice as far
     apart (a patch is met in about half the time a plain lawnmower takes, on average),
     the second fills in between and ends beside the first line."""
     residues = range(k)[::-1] if backwards else range(k)
-    out: list[FloatArray] = []
+    out: list[T] = []
     for j, res in enumerate(residues):
         part = lines[res::k]
         out += part[::-1] if j % 2 else part
@@ -188,13 +188,6 @@ class _Sweep:
         self.pts = pts  # (N, 2), read-only
         self.length_m = length_m
         self._coverage: dict[tuple[WorkArea, float], float] = {}
-
-    @classmethod
-    def of(cls, pts: FloatArray) -> _Sweep:
-        """The sweep through ``pts`` ((N, 2) Local m), its length measured."""
-        steps = np.hypot(*np.diff(pts, axis=0).T)
-        pts.setflags(write=False)
-        return cls(pts, float(steps.sum()) if len(pts) > 1 else 0.0)
 
     @classmethod
     def flying(
