@@ -10,7 +10,7 @@ import pytest
 import shapely
 from shapely.geometry import Point, Polygon, box
 
-from zenomission.perception.patch import estimate_patch
+from zenomission.perception.patch import DriftFit, drift_applies, estimate_patch
 
 LEVEL = 60.0
 
@@ -130,6 +130,17 @@ def test_a_drifting_patch_is_brought_back_to_mid_loop_and_its_drift_measured() -
     mid = 0.5 * (r[0, 0] + r[-1, 0])
     true = shapely.affinity.translate(truth(8.0, 8.0), 0.03 * mid, -0.02 * mid)
     assert iou(est.region_m, true) >= 0.9
+
+
+def test_a_drift_moves_the_patch_less_than_its_radius_during_the_loop() -> None:
+    """The fit of a loop of uneven width round a still patch (the small test area's round
+    patch, 3.5 m radius: 4 x better moving 5.4 m in 60 s) is no drift; the same fit
+    round a patch of 9 m radius is, and one moving under DRIFT_MIN_M is not worth it."""
+    fit = DriftFit(np.array([0.076, -0.047]), rms_m=0.11, fixed_rms_m=0.47, radius_m=3.5)
+    assert not drift_applies(fit, 60.0)
+    assert drift_applies(fit._replace(radius_m=9.0), 60.0)
+    assert not drift_applies(fit._replace(radius_m=9.0), 15.0)
+    assert not drift_applies(fit._replace(radius_m=9.0, fixed_rms_m=0.3), 60.0)
 
 
 def test_an_arc_from_border_to_border_is_closed_by_the_border() -> None:

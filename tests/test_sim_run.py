@@ -130,6 +130,23 @@ def test_robust_mission_goes_round_and_comes_home(lake: Params) -> None:
     assert sc["final_distance_to_recovery_m"] <= 1.5
 
 
+def test_a_loop_of_uneven_width_round_a_still_patch_is_not_taken_for_a_drift() -> None:
+    """The small area's round patch, met after a look beside the line: the contour's
+    first quarter ran about 1 m inside the rest, which a circle moving 5.4 m during the
+    60 s loop (more than the patch's 3.5 m radius) fitted 4 x better than a fixed one.
+    The estimate came out "drifting", 52 m2 for 39 m2 (IoU 0.73)."""
+    small = load_params(DATA / "small" / "small.yaml").params
+    assert small is not None
+    scen, _ = require_scenario(DATA / "small" / "round.yaml")
+    result = simulate(small, scen, RobustTracker())
+    assert any("beside the line: looking" in text for _, text in result.event_list)
+    assert result.planner is not None
+    (estimate,) = result.planner.patch_estimates
+    assert estimate.drift_local_mps is None
+    (score,) = summary(result)["score"]["patches"]
+    assert score["iou"] >= 0.9 and abs(score["area_error"]) <= 0.1
+
+
 def test_a_fast_boat_slows_down_for_the_patch_and_goes_round_it_at_the_contour_speed() -> None:
     """1.5 m/s at Zeno's 20 deg/s turns 4.3 m wide: it explores at 1.5 m/s, slows to
     0.5 m/s where the readings rise, goes round at 0.5 m/s and explores on at 1.5 m/s."""

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from shapely.geometry import MultiPolygon, Polygon
@@ -73,6 +73,12 @@ DRIFT_MIN_M = 1.5
 #: A fit drifting faster than this (m/s) has diverged.
 MAX_DRIFT_MPS = 1.0
 DRIFT_GAIN = 4.0
+#: ... and no drift moves the patch as far as this many of its radii during the loop. The
+#: loop closed on its own track, which a patch moving that fast leaves behind: such a fit
+#: is a loop of uneven width, not a drift (the small test area's round patch met from
+#: beside the line fitted 5.4 m on a 3.5 m radius, and its estimate came out 32 % large;
+#: the basin's polygons fitted 2.5-5 radii). The bench's drifts fit 0.2-0.4 radii.
+MAX_DRIFT_RADII = 1.0
 
 
 @dataclass(frozen=True)
@@ -239,10 +245,21 @@ def inward_normals(
     return out
 
 
-def fit_drift(points_m: FloatArray, t_s: FloatArray) -> tuple[FloatArray, float, float] | None:
+class DriftFit(NamedTuple):
+    """A circle whose centre moves at a constant velocity, fitted to a contour."""
+
+    #: The centre's velocity (2,), Local m/s.
+    velocity_mps: FloatArray
+    #: The RMS residual of the moving circle, and of a fixed one (m).
+    rms_m: float
+    fixed_rms_m: float
+    #: The moving circle's radius (m).
+    radius_m: float
+
+
+def fit_drift(points_m: FloatArray, t_s: FloatArray) -> DriftFit | None:
     """A circle whose centre moves at a constant velocity, fitted to contour points (m)
-    at times (s): (velocity (2,) m/s Local, RMS residual m, the fixed circle's RMS residual
-    m), or None when there are too few points or the fit fails."""
+    at times (s), or None when there are too few points or the fit fails."""
     p = np.asarray(points_m, dtype=float)
     t = np.asarray(t_s, dtype=float) - float(np.mean(t_s))
     if len(p) < 20:
@@ -266,7 +283,7 @@ def fit_drift(points_m: FloatArray, t_s: FloatArray) -> tuple[FloatArray, float,
     rms = float(np.sqrt(np.mean((np.hypot(*d.T) - x[4]) ** 2)))
     if not np.all(np.isfinite(x)) or x[4] <= 0:
         return None
-    return x[2:4].copy(), rms, fixed_rms
+    return DriftFit(x[2:4].copy(), rms, fixed_rms, float(x[4]))
 
 
 def enclosed_region(points_m: FloatArray | list[tuple[float, float]]) -> BaseGeometry:
@@ -300,12 +317,14 @@ def contour_region_of(region: BaseGeometry, hint: BaseGeometry | None = None) ->
     return max(parts, key=lambda g: (round(g.intersection(hint).area, 9), g.area))
 
 
-def drift_applies(
-    velocity_mps: FloatArray, rms_m: float, fixed_rms_m: float, span_s: float
-) -> bool:
-    """Whether a fitted drift is clear enough to correct for (see DRIFT_MIN_M, DRIFT_GAIN)."""
-    moved = float(math.hypot(*velocity_mps)) * span_s
-    return moved >= DRIFT_MIN_M and fixed_rms_m >= DRIFT_GAIN * max(rms_m, 1e-6)
+def drift_applies(fit: DriftFit, span_s: float) -> bool:
+    """Whether a drift fitted over a loop of ``span_s`` (s) is clear enough to correct
+    for (see DRIFT_MIN_M, DRIFT_GAIN, MAX_DRIFT_RADII)."""
+    moved = float(math.hypot(*fit.velocity_mps)) * span_s
+    return (
+        DRIFT_MIN_M <= moved < MAX_DRIFT_RADII * fit.radius_m
+        and fit.fixed_rms_m >= DRIFT_GAIN * max(fit.rms_m, 1e-6)
+    )
 
 
 #: A contour whose polygon holds at least LOOP_AREA_FRACTION of the tracker's region is a
@@ -456,8 +475,8 @@ def estimate_patch(
     drift: tuple[float, float] | None = None
     if closed:
         fit = fit_drift(pts, t)
-        if fit is not None and drift_applies(fit[0], fit[1], fit[2], float(t[-1] - t[0])):
-            v = fit[0]
+        if fit is not None and drift_applies(fit, float(t[-1] - t[0])):
+            v = fit.velocity_mps
             drift = (float(v[0]), float(v[1]))
             pts = pts - np.outer(t - 0.5 * (t[0] + t[-1]), v)
     loop = contour_region(pts)
