@@ -91,9 +91,18 @@ def run_png(result: RunResult, dpi: int = 110) -> bytes:
             ax.plot(pe, pn, color="#08519c", lw=1.8, label="estimated patch" if k == 0 else None)
     path = path_en(result)
     if len(path) > 1:
-        segs = np.stack([path[:-1], path[1:]], axis=1)
-        colours = [PHASE_COLOURS.get(p, "black") for p in result.phase[:-1]]
-        ax.add_collection(LineCollection(list(segs), colors=colours, linewidths=2.2))
+        # One line per stretch flown in one phase (a record's phase colours the step that
+        # follows it), not one per step: a mission's 30,000 steps were most of its drawing.
+        phases = result.phase[: len(path) - 1]
+        cuts = [0, *(k for k in range(1, len(phases)) if phases[k] != phases[k - 1])]
+        ends = [*cuts[1:], len(phases)]
+        ax.add_collection(
+            LineCollection(
+                [path[i : j + 1] for i, j in zip(cuts, ends, strict=True)],
+                colors=[PHASE_COLOURS.get(phases[i], "black") for i in cuts],
+                linewidths=2.2,
+            )
+        )
         for phase, colour in PHASE_COLOURS.items():
             if phase in result.phase:
                 ax.plot([], [], color=colour, lw=3, label=phase)
