@@ -5,7 +5,6 @@ from __future__ import annotations
 import csv
 import math
 import os
-import threading
 from pathlib import Path
 
 import pytest
@@ -85,12 +84,29 @@ def test_bench_draws_its_examples_while_the_missions_run(tmp_path: Path) -> None
         assert (outs["--examples"] / name).read_text() == (outs["--no-examples"] / name).read_text()
 
 
-def test_examples_stop_when_told(lake_suite: list[tuple[Path, Path]]) -> None:
-    from zenomission.cli.bench import _examples
+def test_a_bench_that_fails_stops_drawing_its_examples(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The examples are drawn in a process of their own while the missions run; when the
+    missions fail, that process is stopped, not waited for."""
+    import multiprocessing
 
-    stop = threading.Event()
-    stop.set()  # the bench failed: nothing more is drawn
-    assert _examples(lake_suite, "robust", None, "zeno", stop) is None
+    from click.testing import CliRunner
+
+    import zenomission.bench.execute
+    from zenomission.cli import cli
+    from zenomission.errors import ZenoError
+
+    def fail(*args: object, **kwargs: object) -> None:
+        assert multiprocessing.active_children()  # the drawing has begun
+        raise ZenoError("the missions failed")
+
+    monkeypatch.setattr(zenomission.bench.execute, "run_local", fail)
+    args = ["bench", "--families", "round", "--seeds", "1", "-o", str(tmp_path / "out")]
+    result = CliRunner().invoke(cli, args)
+    assert isinstance(result.exception, ZenoError), result.output
+    assert multiprocessing.active_children() == []
+    assert not (tmp_path / "out" / "examples.png").exists()
 
 
 @pytest.mark.parametrize("family", WATER_FAMILIES)

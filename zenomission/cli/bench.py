@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import json
-import threading
-from concurrent.futures import ThreadPoolExecutor
+import multiprocessing
 from pathlib import Path
 from typing import Any
 
@@ -141,7 +140,6 @@ def command(
             )
     jobs = [(str(p), str(s), t, explore, autopilot) for t in names for p, s in pairs]
     default = DEFAULT_TRACKER if DEFAULT_TRACKER in names else names[0]
-    stop = threading.Event()
     drawer = drawing = None
     progress = None
     on_result = None
@@ -160,19 +158,22 @@ def command(
 
     try:
         if examples:
-            # Drawn here while the workers run the missions (this process only waits for
-            # their rows): drawn after them, they added a quarter of a minute.
-            drawer = ThreadPoolExecutor(max_workers=1)
-            drawing = drawer.submit(_examples, pairs, default, explore, autopilot, stop)
+            # Drawn while the workers run the missions (drawn after them, they added a
+            # quarter of a minute), in a process of its own. In a thread of this one they
+            # shared its interpreter lock with the threads that hand the workers their
+            # missions and take their rows (the compiled simulation seldom lets go of
+            # it): the whole bench took 6:16, against 3:51-4:26 without the examples.
+            drawer = multiprocessing.Pool(1)
+            drawing = drawer.apply_async(_examples, (pairs, default, explore, autopilot))
         if scheduler is not None:
             rows = run_dask(jobs, scheduler, on_result)
         else:
             rows = run_local(jobs, workers, on_result)
-        png = drawing.result() if drawing is not None else None
+        png = drawing.get() if drawing is not None else None
     finally:
-        stop.set()  # a bench that fails does not wait for the drawing to end
-        if drawer is not None:
-            drawer.shutdown(wait=False, cancel_futures=True)
+        if drawer is not None:  # a bench that fails does not wait for the drawing to end
+            drawer.terminate()
+            drawer.join()
         if progress is not None:
             progress.stop()
     write_atomic(out / "missions.csv", csv_text(rows), force=True)
@@ -194,14 +195,10 @@ def command(
 
 
 def _examples(
-    pairs: list[tuple[Path, Path]],
-    tracker: str,
-    explore: str | None,
-    autopilot: str,
-    stop: threading.Event,
-) -> bytes | None:
-    """One run per family (the first scenario of each on the first area), drawn in a grid;
-    None if ``stop`` is set before the last is drawn."""
+    pairs: list[tuple[Path, Path]], tracker: str, explore: str | None, autopilot: str
+) -> bytes:
+    """One run per family (the first scenario of each on the first area), drawn in a
+    grid (PNG bytes)."""
     from zenomission.bench.report import grid_png
     from zenomission.bench.runner import family_of
     from zenomission.params import load_params
@@ -213,8 +210,6 @@ def _examples(
     images = []
     for params_path, scen_path in pairs:
         fam = family_of(scen_path)
-        if stop.is_set():
-            return None
         if fam in seen:
             continue
         seen.add(fam)
