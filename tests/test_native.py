@@ -141,3 +141,34 @@ def test_compiled_and_plain_python_fly_the_same_mission(
     fast = _simulate(tmp_path / "c", compiled_env, params, scenario, *opts)
     slow = _simulate(tmp_path / "p", plain, params, scenario, *opts)
     assert fast == slow
+
+
+def _coretype_seen(env: dict[str, str], numpy_first: bool) -> str:
+    """OPENBLAS_CORETYPE as a fresh process has it once zenomission (and numpy) loaded."""
+    imports = "import numpy, zenomission" if numpy_first else "import zenomission, numpy"
+    code = f"import os; {imports}; print(os.environ.get('OPENBLAS_CORETYPE'))"
+    proc = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    return proc.stdout.strip()
+
+
+def test_the_blas_kernels_are_pinned_before_numpy_loads() -> None:
+    """The same inputs give the same log on any x86-64 machine with AVX2: zenomission
+    pins OpenBLAS's kernels (numpy reads the choice once, when it loads); a choice made
+    in the environment stands, and numpy loaded first keeps its own."""
+    from zenomission import BLAS_CORETYPE
+
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_CORETYPE"}
+    try:
+        flags = next(
+            line.split()
+            for line in Path("/proc/cpuinfo").read_text().splitlines()
+            if line.startswith("flags")
+        )
+    except (OSError, StopIteration):
+        flags = []
+    pinned = BLAS_CORETYPE if "avx2" in flags and "fma" in flags else "None"
+    assert _coretype_seen(env, numpy_first=False) == pinned
+    assert _coretype_seen(env, numpy_first=True) == "None"
+    assert _coretype_seen({**env, "OPENBLAS_CORETYPE": "Zen"}, numpy_first=False) == "Zen"
