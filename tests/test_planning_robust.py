@@ -459,6 +459,19 @@ def test_an_out_and_back_round_a_filament_is_not_the_loop_round_the_patch(
     assert max(p["iou"] for p in doc["score"]["patches"]) >= 0.85
 
 
+def test_turned_back_in_a_corner_the_vehicle_backs_out_away_from_the_patch(
+    tmp_path: Path,
+) -> None:
+    """The bench's lake vertex_0: a patch in a corner, no gap between it and one border.
+    Going round it again, the vehicle stood squeezing at the border with the readings
+    near the level for longer than the recent readings go back, and turned back towards
+    the inside of the area: the patch lay between, 1.5 m into it. It now backs out
+    towards where the readings were last below the level."""
+    doc = bench_summary(tmp_path, "vertex", "lake", "vertex_0", RobustTracker())
+    assert doc["finished"] and doc["circumnavigation"]["completed"]
+    assert doc["score"]["max_intrusion_m"] <= 1.0
+
+
 def test_a_patch_in_a_pocket_of_the_border_ends_its_arc_and_the_mission(tmp_path: Path) -> None:
     """The bench's reach vertex_2: gone round again, the patch blocks the contour against the
     border both ways. Turned back, the vehicle met the border again at once, before the

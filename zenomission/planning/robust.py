@@ -173,6 +173,9 @@ APPROACH_FIT_M = 8.0
 BACK_OUT_BELOW_SPEED = 0.5
 BACK_OUT_MIN_M = 0.5
 BACK_OUT_MAX_M = 5.0
+#: Turned back at the border with no track to retrace, the vehicle heads 2 m towards that
+#: place, kept inside the area, if that leaves it at least this far (m) to go.
+BACK_OUT_STEP_M = 1.0
 
 
 # A tracker is what a user extends: subclasses written in plain Python (see setup.py).
@@ -853,6 +856,19 @@ class RobustTracker:
                     if len(back) == 2:
                         break
         if not back:
+            # None of those (a vehicle that has stood at the border, the readings near the
+            # level, for longer than the recent readings go back): towards where they were
+            # last below it, as far as the area allows.
+            out = self._back_out(planner)
+            if out is not None:
+                q = into(
+                    self._kept(planner), np.array([here[0] + 2 * out[0], here[1] + 2 * out[1]])
+                )
+                if math.dist((q[0], q[1]), here) >= BACK_OUT_STEP_M:
+                    back = [(float(q[0]), float(q[1]))]
+        if not back:
+            # Last, towards the inside of the area: no way out when the patch lies between
+            # the vehicle and it (a patch in a corner, the bench's lake vertex_0: 1.5 m in).
             inner = self._kept(planner)
             centre = inner.representative_point()
             d = math.dist((centre.x, centre.y), here)
