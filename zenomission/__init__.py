@@ -14,10 +14,11 @@ def _pin_blas_kernel() -> None:
 
     OpenBLAS picks its kernels by CPU, and they round sums differently in the last bit.
     A mission feeds its fits back into where the vehicle goes, so a last bit becomes
-    another flight: the bench's lake polygon_3 flew 2740 s with the Haswell kernels and
-    3284 s with an AVX-512 machine's own. The same inputs must give the same log on any
-    machine, and bench on a Dask cluster the same report as on one machine. Only before
-    numpy is loaded, and never over a choice made in the environment."""
+    another flight: the bench's lake polygon_3, flown without the look beside the line,
+    took 2740 s with the Haswell kernels and 3284 s with an AVX-512 machine's own. The
+    same inputs must give the same log on any machine, and bench on a Dask cluster the
+    same report as on one machine. Only before numpy is loaded, and never over a choice
+    made in the environment."""
     if "numpy" in sys.modules or "OPENBLAS_CORETYPE" in os.environ:
         return
     try:

@@ -173,8 +173,9 @@ APPROACH_FIT_M = 8.0
 BACK_OUT_BELOW_SPEED = 0.5
 BACK_OUT_MIN_M = 0.5
 BACK_OUT_MAX_M = 5.0
-#: Turned back at the border with no track to retrace, the vehicle heads 2 m towards that
-#: place, kept inside the area, if that leaves it at least this far (m) to go.
+#: Turned back at the border with no track to retrace and no recent reading below the
+#: level, the vehicle heads 2 m towards that place, kept inside the area, if that leaves it
+#: at least this far (m) to go.
 BACK_OUT_STEP_M = 1.0
 
 
