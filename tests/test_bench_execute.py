@@ -94,6 +94,31 @@ def test_a_killed_workers_mission_is_run_again(suite: Path, local: Path, cluster
     assert csv_text(rows) == (local / "missions.csv").read_text()
 
 
+def test_workers_with_other_blas_kernels_are_named(suite: Path, local: Path, cluster: Any) -> None:
+    """The LocalCluster's workers inherit this process's OPENBLAS_CORETYPE: nothing to
+    say. Set otherwise on the workers (as on machines started without it), the bench says
+    which, and still runs."""
+    jobs = [(str(p), str(s), "robust", None, "zeno") for p, s in read_suite(suite)][:1]
+    notes: list[str] = []
+    run_dask(jobs, cluster.scheduler_address, on_note=notes.append)
+    assert notes == []
+    ours = os.environ.get("OPENBLAS_CORETYPE")
+    with distributed.Client(cluster, set_as_default=False) as client:
+        # Lambdas: cloudpickle sends them by value, and they reach the worker's os.environ.
+        client.run(lambda: os.environ.update(OPENBLAS_CORETYPE="Zen"))
+        try:
+            rows = run_dask(jobs, cluster.scheduler_address, on_note=notes.append)
+        finally:
+            client.run(lambda: os.environ.pop("OPENBLAS_CORETYPE", None))
+            if ours is not None:
+                client.run(lambda: os.environ.update(OPENBLAS_CORETYPE=ours))
+    (note,) = notes
+    assert "Zen on 2 worker(s)" in note and cluster.scheduler_address in note
+    assert csv_text(rows) == "".join(
+        (local / "missions.csv").read_text().splitlines(keepends=True)[:2]
+    )
+
+
 def test_a_scheduler_that_is_not_there_is_exit_1_at_once(tmp_path: Path) -> None:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

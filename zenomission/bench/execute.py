@@ -11,6 +11,7 @@ On a cluster the files' contents travel with the job, so the workers need zenomi
 from __future__ import annotations
 
 import asyncio
+import os
 import socket
 import tempfile
 from collections.abc import Callable, Sequence
@@ -106,6 +107,10 @@ def _worker_version() -> str:
     return __version__
 
 
+def _worker_coretype() -> str | None:
+    return os.environ.get("OPENBLAS_CORETYPE")
+
+
 def check_reachable(address: str) -> None:
     """Fail within 2 x :data:`CONNECT_TIMEOUT_S` with the address unless a Dask scheduler
     answers there (Dask's own client retries a refused connection until its timeout, and
@@ -146,11 +151,19 @@ async def _identity(address: str) -> dict[str, Any]:
     return answer if isinstance(answer, dict) else {}
 
 
-def run_dask(jobs: Sequence[Job], address: str, on_result: OnResult | None = None) -> list[Row]:
+def run_dask(
+    jobs: Sequence[Job],
+    address: str,
+    on_result: OnResult | None = None,
+    on_note: Callable[[str], None] | None = None,
+) -> list[Row]:
     """Run the jobs on the Dask cluster whose scheduler is at ``address``; rows in job order.
 
     A worker that dies mid-mission has that mission re-run elsewhere by the scheduler (up
     to its ``allowed-failures``); a mission that fails with an error fails the bench.
+    Workers whose numpy may use other BLAS kernels than this process's (see
+    ``zenomission._pin_blas_kernel``) are told to ``on_note``: on machines of other kinds
+    their missions may differ from a local run's.
     """
     check_reachable(address)
     from distributed import Client, KilledWorker
@@ -180,6 +193,16 @@ def run_dask(jobs: Sequence[Job], address: str, on_result: OnResult | None = Non
         if theirs != __version__:
             raise InputError(
                 f"--scheduler {address}: the workers run zenomission {theirs}, this is {__version__}"
+            )
+        ours = os.environ.get("OPENBLAS_CORETYPE")
+        odd = {w: k for w, k in client.run(_worker_coretype).items() if k != ours}
+        if odd and on_note is not None:
+            kinds = ", ".join(sorted({k or "not set" for k in odd.values()}))
+            on_note(
+                f"--scheduler {address}: OPENBLAS_CORETYPE is {ours or 'not set'} here and "
+                f"{kinds} on {len(odd)} worker(s) ({', '.join(sorted(odd))}): on machines of "
+                "another kind their missions may differ from a local run's"
+                + (f" (start them with OPENBLAS_CORETYPE={ours} dask worker ...)" if ours else "")
             )
         futures = [client.submit(run_mission_texts, *_texts(job), pure=False) for job in jobs]
         index = {fut.key: k for k, fut in enumerate(futures)}

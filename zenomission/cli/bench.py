@@ -9,7 +9,7 @@ from typing import Any
 
 import click
 
-from zenomission.cli.console import console, err_console, figures_table
+from zenomission.cli.console import console, err_console, figures_table, warn
 from zenomission.cli.options import autopilot_option, explore_option
 from zenomission.errors import InputError, OutputExistsError
 from zenomission.fileio import write_atomic
@@ -166,7 +166,7 @@ def command(
             drawer = multiprocessing.Pool(1)
             drawing = drawer.apply_async(_examples, (pairs, default, explore, autopilot))
         if scheduler is not None:
-            rows = run_dask(jobs, scheduler, on_result)
+            rows = run_dask(jobs, scheduler, on_result, warn)
         else:
             rows = run_local(jobs, workers, on_result)
         png = drawing.get() if drawing is not None else None
