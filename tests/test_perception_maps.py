@@ -41,6 +41,9 @@ def test_only_cells_within_r_change_and_reliability_is_monotone(lake: Params, re
         assert np.all((after_r >= 0) & (after_r <= 100))
         measured = after_v >= 0
         assert np.all(after_v[measured] <= 100)
+        # No cell's weighted mean is above the highest reading (what the seed's skip uses).
+        assert maps.max_reading_pct == max(r[2] for r in readings[: maps.readings])
+        assert np.all(after_v <= maps.max_reading_pct * (1 + 1e-12))
 
 
 def test_weighted_mean_and_own_cell(lake: Params) -> None:
@@ -92,6 +95,7 @@ def test_the_mapping_teams_grids_replace_the_maps(lake: Params) -> None:
     assert theirs.occupancy_grid("flag") == ours.occupancy_grid("flag")
     got = np.array(theirs.occupancy_grid("reliable"))
     assert np.abs(got - np.array(ours.occupancy_grid("reliable"))).max() <= 1
+    assert theirs.max_reading_pct == float(virtual.max()) >= theirs.virtual.max()
 
 
 @given(

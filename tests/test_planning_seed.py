@@ -8,7 +8,16 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from zenomission.planning.seed import THETAS_DEG, Window, heading_change_rad, o1_point, o2_candidate
+from zenomission.params import Params
+from zenomission.perception.maps import Maps
+from zenomission.planning.seed import (
+    THETAS_DEG,
+    Window,
+    could_reach,
+    heading_change_rad,
+    o1_point,
+    o2_candidate,
+)
 
 
 @given(st.floats(-20, 20), st.floats(-20, 20), st.floats(1.0, 3.0), st.floats(-math.pi, math.pi))
@@ -76,3 +85,24 @@ def test_heading_change_sums_wrapped_turns() -> None:
     yaws = [math.radians(d) for d in range(0, 721, 30)]
     assert math.isclose(math.degrees(heading_change_rad(yaws)), 720.0, abs_tol=1e-9)
     assert math.isclose(heading_change_rad([3.0, -3.0]), 2 * math.pi - 6.0, abs_tol=1e-12)
+
+
+@given(
+    st.lists(
+        st.tuples(st.floats(0, 70), st.floats(0, 95), st.floats(0, 100)), min_size=1, max_size=60
+    ),
+    st.floats(0.05, 0.95),
+)
+@settings(max_examples=60, deadline=None)
+def test_no_product_cell_reaches_the_approach_level_unless_a_reading_could(
+    lake: Params, readings: list[tuple[float, float, float]], approach: float
+) -> None:
+    """The seed skips its window while no reading could make a product cell reach
+    sogliaAvvicinamento: that must never skip a window holding one."""
+    maps = Maps(lake.area, lake.radius_m)
+    for a, b, c in readings:
+        maps.update(a, b, c)
+    product = maps.product_window(0, maps.rows, 0, maps.cols)
+    if not could_reach(maps.max_reading_pct, approach):
+        assert product.max() < approach
+    assert product.max() <= maps.max_reading_pct / 100.0 * (1 + 1e-12)

@@ -71,6 +71,9 @@ class Maps:
         self._wsum = np.zeros((self.rows, self.cols))
         self._visited = np.zeros((self.rows, self.cols), dtype=bool)
         self.readings = 0
+        #: The highest reading taken in (percent; -1 before any): no cell's ``virtual``,
+        #: a weighted mean of readings, is above it.
+        self.max_reading_pct = -1.0
         #: Readings not yet taken in, in time order, flat: a (m), b (m), c (percent) of
         #: the first, then of the second... (no tuple per reading, one array per block).
         self._pending: list[float] = []
@@ -94,6 +97,8 @@ class Maps:
         the same order).
         """
         self.readings += 1
+        if c_pct > self.max_reading_pct:
+            self.max_reading_pct = c_pct
         pending = self._pending
         pending.append(a_m)
         pending.append(b_m)
@@ -278,6 +283,7 @@ class Maps:
         self._pending.clear()
         self._marked = 0
         measured = virtual >= 0
+        self.max_reading_pct = float(np.max(virtual, initial=-1.0))
         if reliable is None:
             weight = np.where(measured, 1.0, 0.0)
         else:

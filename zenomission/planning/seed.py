@@ -149,6 +149,15 @@ def o1_point(
     return down[2], down[1], "down"
 
 
+def could_reach(max_reading_pct: float, approach: float) -> bool:
+    """Whether a cell of the product map (0..1) can be at ``approach``
+    (sogliaAvvicinamento, 0..1), given the highest reading so far (percent): virtual (a
+    weighted mean of readings) is at most that reading and reliable at most 100, so the
+    product is at most the reading / 100 (widened by a part in a million for the
+    rounding of the mean and of the product)."""
+    return max_reading_pct * (1.0 + 1e-6) / 100.0 >= approach
+
+
 def heading_change_rad(yaws_rad: list[float]) -> float:
     """Signed sum of the changes between consecutive headings (rad), each wrapped to [-pi, pi)."""
     total = 0.0
@@ -172,13 +181,17 @@ class SeedTracker:
     look_beside: bool = False
     start: tuple[float, float] | None = None
     yaws_rad: list[float] = field(default_factory=list)
+    #: heading_change_rad(yaws_rad), kept as the yaws come (the same sum, in the same order).
+    turned_rad: float = 0.0
     last: tuple[tuple[float, float], tuple[float, float]] | None = None  # (O0, O1) of the last step
     steps: int = 0
     max_steps: int = 2000
 
     def _leg(self, planner: Planner) -> Fly | None:
-        win = window(planner)
         params = planner.params
+        if self.last is None and not could_reach(planner.maps.max_reading_pct, params.soglia_avvicinamento):
+            return None  # no window can hold a candidate O2: what window() would find
+        win = window(planner)
         if win.border and self.last is not None:
             o0, o1 = self.last
             return Fly((o1, o0), "reverse", "work-area border: reverse waypoints [O1, O0]")
@@ -201,6 +214,7 @@ class SeedTracker:
         if phase == "circumnavigate" and self.start is None:
             self.start = o0
             self.yaws_rad = [planner.yaw_local_rad]
+            self.turned_rad = 0.0
         return Fly((o1, o2), phase)
 
     def detect(self, planner: Planner) -> Fly | None:
@@ -221,7 +235,8 @@ class SeedTracker:
         if self.start is not None:
             # The report summed the vehicle's yaw changes between waypoint arrivals.
             self.yaws_rad.append(planner.yaw_local_rad)
-            turned = abs(heading_change_rad(self.yaws_rad))
+            self.turned_rad += heading_change_rad(self.yaws_rad[-2:])
+            turned = abs(self.turned_rad)
             near = math.dist(planner.pos_local, self.start) < CLOSE_LOOP_M
             if 350 <= math.degrees(turned) <= 370 and near:
                 return Finished(True)
