@@ -189,7 +189,9 @@ class SeedTracker:
 
     def _leg(self, planner: Planner) -> Fly | None:
         params = planner.params
-        if self.last is None and not could_reach(planner.maps.max_reading_pct, params.soglia_avvicinamento):
+        if self.last is None and not could_reach(
+            planner.maps.max_reading_pct, params.soglia_avvicinamento
+        ):
             return None  # no window can hold a candidate O2: what window() would find
         win = window(planner)
         if win.border and self.last is not None:
