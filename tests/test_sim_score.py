@@ -1,13 +1,25 @@
-"""The scorer's searches along a track give the same floats as searching every point."""
+"""The scorer's searches give the same floats as searching everything: along a track,
+and the true contour of a drifting field drawn only round the points inside it."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
+import pytest
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from zenomission.sim.score import _farthest_m, _nearest_m
+from zenomission.params import load_params
+from zenomission.planning.trackers import make_tracker
+from zenomission.record import RunResult
+from zenomission.sim import score
+from zenomission.sim.run import simulate
+from zenomission.sim.scenario import require_scenario
+from zenomission.sim.score import _farthest_m, _nearest_m, true_contours
+
+DATA = Path(__file__).parent / "data" / "small"
 
 
 def _track(seed: int, size: int) -> np.ndarray:
@@ -45,3 +57,43 @@ def test_the_farthest_point_of_a_track_is_found_from_its_representatives(
     lo, hi = track.min(axis=0), track.max(axis=0)
     to = rng.uniform(lo, hi, (count, 2))
     assert _farthest_m(to, track) == float(_brute(track, to).max())
+
+
+@pytest.fixture(scope="module")
+def drifting(tmp_path_factory: pytest.TempPathFactory) -> RunResult:
+    """A few seconds of the small area with the templates' drift: a run whose field moves."""
+    scen = tmp_path_factory.mktemp("drift") / "drift.yaml"
+    scen.write_text((DATA / "round.yaml").read_text() + "drift: [-0.01, 0.02]\n")
+    params = load_params(DATA / "small.yaml").params
+    assert params is not None
+    return simulate(params, require_scenario(scen)[0], make_tracker("robust"), max_time_s=20.0)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.integers(0, 2**32 - 1),
+    st.floats(0.0, 200.0),
+    st.sampled_from([0.05, 0.5, 5.0]),
+    st.integers(1, 400),
+)
+def test_the_deepest_point_in_a_drifting_patch_is_measured_as_over_the_whole_area(
+    drifting: RunResult, seed: int, t_s: float, margin_m: float, count: int
+) -> None:
+    """The contour drawn round the points first gives the whole area's figure, to the
+    bit, whether or not the margin holds the nearest contour (then the whole area's)."""
+    level = 100.0 * drifting.params.soglia
+    whole = true_contours(drifting, level, t_s)
+    assert whole
+    region = shapely.Polygon(max(whole, key=len))
+    rng = np.random.default_rng(seed)
+    x0, y0, x1, y1 = region.bounds
+    # A stretch of track inside: points round one point of the patch.
+    centre = rng.uniform((x0, y0), (x1, y1))
+    pts = centre + rng.normal(0.0, rng.choice([0.1, 0.5, 3.0]), (count, 2))
+    pts = pts[shapely.contains_xy(region, pts[:, 0], pts[:, 1])]
+    if not len(pts):
+        return
+    expect = _farthest_m(np.concatenate(whole), pts)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(score, "WINDOW_MARGIN_M", margin_m)
+        assert score._deepest_at(drifting, level, t_s, pts) == expect

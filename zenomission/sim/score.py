@@ -41,21 +41,41 @@ def area_polygon_en(result: RunResult) -> Polygon:
 
 
 def true_contours(
-    result: RunResult, level_pct: float, t_s: float, grid_max: int = 800
+    result: RunResult,
+    level_pct: float,
+    t_s: float,
+    grid_max: int = 800,
+    within_en_m: tuple[FloatArray, FloatArray] | None = None,
 ) -> list[FloatArray]:
-    """Lines (each (N, 2) east, north) of the true field at ``level_pct`` at ``t_s``."""
+    """Lines (each (N, 2) east, north) of the true field at ``level_pct`` at ``t_s``.
+
+    With ``within_en_m`` (the (east, north) m corners, low and high, of a rectangle), only
+    the grid's cells over that rectangle: the same points of the same lines, those that
+    lie within the cells (a contour's points are where it crosses a cell's edge, worked
+    out from that edge's two corners alone)."""
     assert result.field_ is not None
     poly = area_polygon_en(result)
     x0, y0, x1, y1 = poly.bounds
     step = max(SAMPLE_STEP_M, max(x1 - x0, y1 - y0) / grid_max)
     xs = np.arange(x0 - step, x1 + 2 * step, step)
     ys = np.arange(y0 - step, y1 + 2 * step, step)
+    if within_en_m is not None:
+        xs = _covering(xs, float(within_en_m[0][0]), float(within_en_m[1][0]))
+        ys = _covering(ys, float(within_en_m[0][1]), float(within_en_m[1][1]))
     ee, nn = np.meshgrid(xs, ys)
     z = result.field_.value_for_level(nn, ee, t_s, level_pct)
     if z.max() < level_pct:
         return []
     lines = contourpy.contour_generator(xs, ys, z).lines(level_pct)
     return [np.asarray(line) for line in lines if len(line) >= 2]
+
+
+def _covering(axis: FloatArray, lo: float, hi: float) -> FloatArray:
+    """The stretch of a grid axis (increasing, m) that covers ``lo``..``hi`` (as much of it
+    as the axis does), two points at least."""
+    i0 = max(0, int(np.searchsorted(axis, lo, side="right")) - 1)
+    i1 = min(len(axis), int(np.searchsorted(axis, hi, side="left")) + 1)
+    return axis[i0 : max(i1, i0 + 2)]
 
 
 def true_region_local(result: RunResult, level_pct: float, t_s: float) -> BaseGeometry:
@@ -220,11 +240,32 @@ def max_intrusion(
         groups = [((b + 0.5) * bin_s, deep[bins == b]) for b in np.unique(bins)]
     worst = 0.0
     for t_s, idx in groups:
-        at_t = lines if lines is not None else true_contours(result, level_pct, t_s)
-        if not at_t:
-            continue
-        worst = max(worst, _farthest_m(np.concatenate(at_t), path[idx]))
+        if lines is None:
+            worst = max(worst, _deepest_at(result, level_pct, t_s, path[idx]))
+        elif lines:
+            worst = max(worst, _farthest_m(np.concatenate(lines), path[idx]))
     return worst
+
+
+#: The true contour of a drifting field is drawn first over the points inside it and this
+#: margin (m) round them: what the whole area's contour gives, wherever none is deeper.
+WINDOW_MARGIN_M = 5.0
+
+
+def _deepest_at(result: RunResult, level_pct: float, t_s: float, deep_en_m: FloatArray) -> float:
+    """The largest distance (m) from one of ``deep_en_m`` ((N, 2) east, north m, inside the
+    level at ``t_s``) to the true contour at ``t_s`` (0 with no contour): the contour over
+    their rectangle widened by WINDOW_MARGIN_M first; it holds every point of the
+    whole contour within that margin of them, so a largest distance within the margin is
+    the whole contour's too; else the whole contour."""
+    lo, hi = deep_en_m.min(axis=0) - WINDOW_MARGIN_M, deep_en_m.max(axis=0) + WINDOW_MARGIN_M
+    near = true_contours(result, level_pct, t_s, within_en_m=(lo, hi))
+    if near:
+        deepest = _farthest_m(np.concatenate(near), deep_en_m)
+        if deepest <= WINDOW_MARGIN_M:
+            return deepest
+    whole = true_contours(result, level_pct, t_s)
+    return _farthest_m(np.concatenate(whole), deep_en_m) if whole else 0.0
 
 
 def _nearest_in(tree: shapely.STRtree, points: np.ndarray) -> FloatArray:
