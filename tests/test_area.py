@@ -110,3 +110,24 @@ def test_path_coverage_of_a_path_that_runs_back_along_itself() -> None:
             expected = fine.intersection(area.polygon).area / area.area_m2
             assert abs(area.path_coverage(pts, r, quad_segs=4) - expected) < 0.005
     assert checked > 0  # the case this test is about is still there
+
+
+@given(
+    st.floats(-80, 80),
+    st.floats(-180, 179.99),
+    st.floats(0.0002, 0.008),
+    st.floats(0.0002, 0.008),
+    st.permutations(range(4)),
+)
+@settings(max_examples=150, deadline=None)
+def test_a_rectangle_drawn_along_meridians_has_one_canonical_order(
+    lat0: float, lon0: float, dlat: float, dlon: float, perm: list[int]
+) -> None:
+    """Two vertices on one meridian are equally far east: whichever is typed first, the
+    canonical vertices are the same, and canonical vertices are canonical (``init``
+    wrote a rectangle drawn in QGIS that ``validate`` then refused)."""
+    corners = ((lat0, lon0), (lat0, lon0 + dlon), (lat0 + dlat, lon0 + dlon), (lat0 + dlat, lon0))
+    typed = tuple(corners[i] for i in perm)
+    canonical = WorkArea.from_vertices(typed).vertices_ll_deg
+    assert canonical == WorkArea.from_vertices(corners).vertices_ll_deg
+    assert canonical_order(canonical) == (0, 1, 2, 3)

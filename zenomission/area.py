@@ -37,9 +37,13 @@ def canonical_order(vertices_ll_deg: tuple[LatLon, ...]) -> tuple[int, ...]:
 
     Counter-clockwise seen from above (angles about the centroid increase from east
     towards north), starting at the easternmost vertex in metres (not degrees, so that
-    the antimeridian is no special case).
+    the antimeridian is no special case); of two as far east (a rectangle drawn along a
+    meridian), the northern one. The metres are taken in the frame at the least vertex
+    (by latitude, then longitude), whatever the order given: the order of the order
+    is the order itself (two vertices on one meridian are not as far east in the frame
+    of a third one, and which is the farther depended on the vertex typed first).
     """
-    ne = _ned_at(vertices_ll_deg, vertices_ll_deg[0])
+    ne = _ned_at(vertices_ll_deg, min(vertices_ll_deg))
     centre = ne.mean(axis=0)
     angles = np.arctan2(ne[:, 0] - centre[0], ne[:, 1] - centre[1])
     ccw = sorted(range(len(vertices_ll_deg)), key=lambda i: float(angles[i]))
