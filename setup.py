@@ -26,6 +26,7 @@ import sys
 from pathlib import Path
 
 from setuptools import Extension, setup
+from setuptools.command.build_py import build_py
 
 # The list lives in the package (zenomission/native.py imports only the standard library).
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -61,4 +62,24 @@ def _extensions() -> list[Extension]:
     return extensions
 
 
-setup(ext_modules=_extensions())
+class BuildPy(build_py):
+    """build_py that also copies the project's templates/ into the package, as
+    zenomission/templates/: what ``init`` and ``bench --families`` read where the package
+    was installed from a wheel (see zenomission/bundled.py). An editable install reads
+    the source tree's."""
+
+    def run(self) -> None:
+        super().run()
+        if getattr(self, "editable_mode", False):
+            return
+        source = ROOT / "templates"
+        for path in sorted(source.rglob("*")):
+            if path.is_file():
+                target = (
+                    Path(self.build_lib) / "zenomission" / "templates" / path.relative_to(source)
+                )
+                self.mkpath(str(target.parent))
+                self.copy_file(str(path), str(target))
+
+
+setup(ext_modules=_extensions(), cmdclass={"build_py": BuildPy})

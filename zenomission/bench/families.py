@@ -22,10 +22,10 @@ import numpy as np
 import yaml
 
 from zenomission.area import WorkArea
+from zenomission.bundled import template_path
 from zenomission.fileio import write_atomic
 from zenomission.geo import ned2geodetic
 
-ROOT = Path(__file__).resolve().parent.parent.parent
 FAMILIES = (
     "round",
     "elongated",
@@ -81,7 +81,7 @@ def area_vertices(spec: AreaSpec) -> list[tuple[float, float]]:
 
 def params_text(spec: AreaSpec) -> str:
     """The parameter file of an area: the lake's template, or the template with new vertices."""
-    template = (ROOT / "templates" / "laghetti_campo.yaml").read_text()
+    template = template_path("laghetti_campo.yaml").read_text()
     if spec.name == "lake":
         return template
     area = WorkArea.from_vertices(area_vertices(spec))

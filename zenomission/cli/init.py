@@ -13,14 +13,13 @@ import numpy as np
 from defusedxml import DefusedXmlException
 
 from zenomission.area import LatLon, WorkArea, _ned_at, canonical_order, turn_sines
+from zenomission.bundled import template_path
 from zenomission.cli.console import console
 from zenomission.cli.options import force_option
 from zenomission.errors import InputError
 from zenomission.export.readers import geojson_polygon
 from zenomission.fileio import read_text, write_atomic
 from zenomission.params import format_vertices, load_params
-
-TEMPLATE = Path(__file__).resolve().parent.parent.parent / "templates" / "params_template.yaml"
 
 
 def polygon_from_geojson(text: str, file: str) -> list[LatLon]:
@@ -145,7 +144,7 @@ def command(source: str, output: str, force: bool) -> None:
     vertices = check_quadrilateral(READERS[suffix](read_text(source), source), source)
     area = WorkArea.from_vertices(vertices)
     lines = []
-    for line in TEMPLATE.read_text().splitlines():
+    for line in template_path("params_template.yaml").read_text().splitlines():
         if re.match(r"WP[0-3]\s*:", line):
             if line.startswith("WP0"):
                 lines += format_vertices(area.vertices_ll_deg).splitlines()
