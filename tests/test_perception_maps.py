@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from zenomission.params import Params
@@ -21,6 +21,7 @@ def _centres(maps: Maps) -> tuple[np.ndarray, np.ndarray]:
         st.tuples(st.floats(-5, 75), st.floats(-5, 100), st.floats(0, 100)), min_size=1, max_size=30
     )
 )
+@example(readings=[(0.0, 1.875, 2.225073858507e-311)])  # a subnormal reading
 @settings(max_examples=60, deadline=None)
 def test_only_cells_within_r_change_and_reliability_is_monotone(lake: Params, readings) -> None:  # type: ignore[no-untyped-def]
     maps = Maps(lake.area, lake.radius_m)
@@ -41,9 +42,10 @@ def test_only_cells_within_r_change_and_reliability_is_monotone(lake: Params, re
         assert np.all((after_r >= 0) & (after_r <= 100))
         measured = after_v >= 0
         assert np.all(after_v[measured] <= 100)
-        # No cell's weighted mean is above the highest reading (what the seed's skip uses).
+        # No cell's weighted mean is above the highest reading (what the seed's skip uses;
+        # give or take rounding, which a subnormal reading makes absolute, not relative).
         assert maps.max_reading_pct == max(r[2] for r in readings[: maps.readings])
-        assert np.all(after_v <= maps.max_reading_pct * (1 + 1e-12))
+        assert np.all(after_v <= maps.max_reading_pct * (1 + 1e-12) + 1e-300)
 
 
 def test_weighted_mean_and_own_cell(lake: Params) -> None:

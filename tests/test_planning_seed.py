@@ -105,4 +105,4 @@ def test_no_product_cell_reaches_the_approach_level_unless_a_reading_could(
     product = maps.product_window(0, maps.rows, 0, maps.cols)
     if not could_reach(maps.max_reading_pct, approach):
         assert product.max() < approach
-    assert product.max() <= maps.max_reading_pct / 100.0 * (1 + 1e-12)
+    assert product.max() <= maps.max_reading_pct / 100.0 * (1 + 1e-12) + 1e-300
