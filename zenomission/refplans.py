@@ -9,6 +9,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from zenomission.bundled import SOURCE
 from zenomission.errors import ZenoError
 from zenomission.export import FORMATS
 from zenomission.fileio import write_atomic
@@ -16,7 +17,8 @@ from zenomission.params import load_params
 from zenomission.patterns import plan_exploration
 
 ROOT = Path(__file__).resolve().parent.parent
-TEMPLATE = ROOT / "templates" / "laghetti_campo.yaml"
+#: The source tree's template (these plans live in the source tree too).
+TEMPLATE = SOURCE / "laghetti_campo.yaml"
 
 
 def reference_plans(template: Path = TEMPLATE) -> dict[str, str]:
