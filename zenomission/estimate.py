@@ -9,6 +9,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
+from typing import Final
 
 import numpy as np
 import shapely
@@ -19,7 +20,7 @@ from zenomission.mission import Mission, Waypoint
 from zenomission.params import Params
 from zenomission.sim.vehicle import State, Vehicle, VehicleModel
 
-STEP_S = 0.1
+STEP_S: Final = 0.1
 
 
 def estimate_duration_s(

@@ -19,16 +19,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import TypeAlias
+from typing import Final, TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pyproj import Geod, Transformer
 from pyproj.enums import TransformDirection
 
-WGS84_A_M = 6378137.0
-WGS84_F = 1 / 298.257223563
-GEOD = Geod(ellps="WGS84")
+WGS84_A_M: Final = 6378137.0
+WGS84_F: Final = 1 / 298.257223563
+GEOD: Final = Geod(ellps="WGS84")
 
 #: An explicit alias: to a build without numpy (see setup.py) it is Any, not an error.
 FloatArray: TypeAlias = NDArray[np.float64]
@@ -185,14 +185,14 @@ def bearing_deg(a_ll_deg: tuple[float, float], b_ll_deg: tuple[float, float]) ->
 
 
 #: The central differences' step (m) of :meth:`FastFrame.ned2ll_flat`'s coefficients.
-FLAT_STEP_M = 100.0
+FLAT_STEP_M: Final = 100.0
 #: :meth:`FastFrame.ned2ll_flat` is within FLAT_ERROR_M (m) of pyproj within FLAT_RADIUS_M.
-FLAT_RADIUS_M = 2000.0
-FLAT_ERROR_M = 0.001
+FLAT_RADIUS_M: Final = 2000.0
+FLAT_ERROR_M: Final = 0.001
 
 #: Mean Earth radius (m), only used to put a surface point back on the ellipsoid in
 #: :meth:`FastFrame.ned2ll` (the sag below the tangent plane, d = r^2 / 2R).
-_MEAN_RADIUS_M = 6371008.8
+_MEAN_RADIUS_M: Final = 6371008.8
 
 
 class FastFrame:

@@ -21,7 +21,7 @@ import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, Final, TextIO
 
 import numpy as np
 
@@ -34,7 +34,7 @@ from zenomission.sim.field import Field
 from zenomission.sim.scenario import Scenario
 
 #: Earth's mean radius (m), to put a NED point back on the ellipsoid's surface.
-_MEAN_RADIUS_M = 6371008.8
+_MEAN_RADIUS_M: Final = 6371008.8
 
 
 @dataclass

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
+from typing import Final
 
 import numpy as np
 import shapely
@@ -31,11 +32,11 @@ from zenomission.area import WorkArea
 from zenomission.geo import FloatArray
 
 #: Accumulated weight at which a cell's reliability reaches 63 percent.
-RELIABILITY_WEIGHT = 5.0
+RELIABILITY_WEIGHT: Final = 5.0
 #: Reading positions are rounded to this step (m) inside their cell for the weights.
-STENCIL_STEP_M = 0.05
+STENCIL_STEP_M: Final = 0.05
 #: Blocks of fewer readings than this are taken in one by one (see :meth:`Maps.flush`).
-SMALL_BLOCK = 48
+SMALL_BLOCK: Final = 48
 
 
 @lru_cache(maxsize=20000)
@@ -83,6 +84,10 @@ class Maps:
         kb = math.ceil(self.radius_m / self.cell_b) + 1
         #: Every stencil's shape (rows, columns): the same for any reading.
         self._shape = (2 * ka + 1, 2 * kb + 1)
+        #: Every stencil's first cell, relative to the reading's cell (rows, columns).
+        self._first_offset = (-ka, -kb)
+        #: Flattened stencils by their fractional position's key (see _take_in_vectorised).
+        self._stencil_rows: dict[int, FloatArray] = {}
         #: A stencil's flat cell indices relative to its first cell.
         self._offsets = (
             np.arange(self._shape[0])[:, None] * self.cols + np.arange(self._shape[1])[None, :]
@@ -215,16 +220,28 @@ class Maps:
         # round() as Python's: half to even, as np.rint.
         fa = np.rint((block[:, 0] - i * self.cell_a) / STENCIL_STEP_M).astype(np.int64)
         fb = np.rint((block[:, 1] - j * self.cell_b) / STENCIL_STEP_M).astype(np.int64)
-        _, first, inverse = np.unique(fa * (1 << 20) + fb, return_index=True, return_inverse=True)
-        stencils = [
-            _stencil(int(fa[k]), int(fb[k]), self.cell_a, self.cell_b, self.radius_m) for k in first
-        ]
-        oi, oj = stencils[0][0], stencils[0][1]
+        keys, first, inverse = np.unique(
+            fa * (1 << 20) + fb, return_index=True, return_inverse=True
+        )
+        # One flattened stencil a row, each made once per map (a dict of Python ints: the
+        # stencil cache's arguments cost more to hash than the stencil to copy).
+        known = self._stencil_rows
+        rows: list[FloatArray] = []
+        for key, frac_a, frac_b in zip(
+            keys.tolist(), fa[first].tolist(), fb[first].tolist(), strict=True
+        ):
+            row = known.get(key)
+            if row is None:
+                row = _stencil(frac_a, frac_b, self.cell_a, self.cell_b, self.radius_m)[2]
+                row = row.reshape(-1)
+                known[key] = row
+            rows.append(row)
+        oi, oj = self._first_offset
         h, w_cols = self._shape
         i0 = i.astype(np.int64) + oi
         j0 = j.astype(np.int64) + oj
         inner = (i0 >= 0) & (j0 >= 0) & (i0 + h <= self.rows) & (j0 + w_cols <= self.cols)
-        stack = np.stack([st for _, _, st in stencils]).reshape(len(stencils), -1)
+        stack = np.concatenate(rows).reshape(len(rows), -1)
         edge = ~inner
         if edge.any():
             self._add_clipped_block(i0[edge], j0[edge], stack[inverse[edge]], block[edge, 2])

@@ -16,16 +16,17 @@ straight, nothing while it stands without thrust).
 from __future__ import annotations
 
 import math
+from typing import Final
 
 #: The white acceleration (m/s2, standard deviation) the vehicle's motion is allowed.
-ACCEL_STD_MPS2 = 0.3
+ACCEL_STD_MPS2: Final = 0.3
 #: The innovations' mean square is an exponential mean over about 1 / this many fixes.
-NOISE_RATE = 0.02
+NOISE_RATE: Final = 0.02
 #: Fixes noisier than this (m) are filtered; cleaner ones (an autopilot's own estimate,
 #: GPS steps at a lower rate than the messages) are passed on as they are.
-MIN_NOISE_M = 0.15
+MIN_NOISE_M: Final = 0.15
 #: A fix this long (s) after the last starts the filter afresh.
-RESTART_S = 2.0
+RESTART_S: Final = 2.0
 
 
 class PositionFilter:
@@ -83,11 +84,11 @@ class PositionFilter:
 
 
 #: The current estimate is an exponential mean over this long (s) of samples.
-CURRENT_TIME_S = 30.0
+CURRENT_TIME_S: Final = 30.0
 #: A vehicle without thrust is sampled after it has stood this long (s).
-STAND_S = 4.0
+STAND_S: Final = 4.0
 #: A sample is taken only while the heading turns slower than this (rad/s).
-STRAIGHT_RAD_S = 0.05
+STRAIGHT_RAD_S: Final = 0.05
 
 
 class CurrentEstimate:

@@ -58,7 +58,7 @@ class BackupTracker:
 
     def detect(self, planner: Planner) -> Fly | None:
         """At sogliaAvvicinamento (1 s mean of the readings), build and fly the rectangle."""
-        recent = [r[1] for r in planner.recent if r[0] >= planner.t_s - 1.0]
+        recent = [r[1] for r in planner.recent_since(planner.t_s - 1.0)]
         if not recent or sum(recent) / len(recent) < 100.0 * planner.params.soglia_avvicinamento:
             return None
         patch = self.estimate_patch(planner)

@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import replace
+from typing import Final
 
 import numpy as np
 from shapely.geometry import Point
@@ -43,29 +44,29 @@ from zenomission.planning.command import Commander, Wrapped
 from zenomission.route import into
 
 #: A waypoint this far (m) outside the border or less counts as on it (rounding).
-TOLERANCE_M = 0.01
+TOLERANCE_M: Final = 0.01
 #: A clamped waypoint goes this far (m) inside the border, not onto it.
-INSIDE_M = 0.1
+INSIDE_M: Final = 0.1
 #: A list the vehicle model flies within this (m) of the area passes as it is.
-MODEL_TOLERANCE_M = 0.01
-MODEL_MARGIN_M = 0.02
-MODEL_TRIES = 4
+MODEL_TOLERANCE_M: Final = 0.01
+MODEL_MARGIN_M: Final = 0.02
+MODEL_TRIES: Final = 4
 #: An excursion that comes from the turn onto a new list (no waypoint near the border)
 #: is flown with the first leg at these fractions of its speed, the first that stays in,
 #: never slower than MIN_TURN_SPEED_MPS (m/s).
-TURN_SLOWDOWNS = (0.5, 0.25)
-MIN_TURN_SPEED_MPS = 0.2
+TURN_SLOWDOWNS: Final = (0.5, 0.25)
+MIN_TURN_SPEED_MPS: Final = 0.2
 #: A vehicle standing outside the area is sent this far (m) beyond its acceptance radius
 #: back inside (see Guard._back_in_first).
-BACK_IN_M = 0.5
+BACK_IN_M: Final = 0.5
 #: While the water's velocity is not yet measured, the model also flies the first
 #: UNKNOWN_CURRENT_HORIZON_S (s) of a list in a current of the strongest magnitude expected
 #: from each of UNKNOWN_CURRENT_DIRECTIONS directions, and the worst counts: a vehicle
 #: heading for each waypoint is set sideways off a leg along the border before the planner
 #: knows to allow for it (the seed tracker on the bench's reach current_2: 60 s at 0.14 m
 #: outside on its first leg).
-UNKNOWN_CURRENT_HORIZON_S = 120.0
-UNKNOWN_CURRENT_DIRECTIONS = 8
+UNKNOWN_CURRENT_HORIZON_S: Final = 120.0
+UNKNOWN_CURRENT_DIRECTIONS: Final = 8
 
 #: The vehicle's state for the model: (position Local m, heading rad from the a axis
 #: towards b, speed m/s, the water's velocity Local m/s).

@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import replace
+from typing import Final
 
 import numpy as np
 
@@ -29,11 +30,11 @@ from zenomission.planning.command import Commander, Wrapped
 
 #: Fixes, the vehicle standing at the launch, the offset is measured over (5 s at 10 Hz;
 #: counted, not timed: Zeno's stub holds its clock at 0 until the first command).
-LAUNCH_FIXES = 50
+LAUNCH_FIXES: Final = 50
 #: An offset up to this multiple of ``nav_uncertainty_m``, plus this (m), is a launch at
 #: the launch point (an uncertainty told as the bias itself, rounded, must pass).
-WITHIN_SLACK = 1.1
-WITHIN_SLACK_M = 0.1
+WITHIN_SLACK: Final = 1.1
+WITHIN_SLACK_M: Final = 0.1
 
 
 def at_launch(away_m: float, nav_uncertainty_m: float) -> bool:

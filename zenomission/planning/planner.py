@@ -21,7 +21,7 @@ import math
 from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Final, Protocol
 
 import numpy as np
 import shapely
@@ -54,118 +54,120 @@ from zenomission.route import Router, into, out_or_outward
 #: The online explorations (``--explore``): a lawnmower over the area, lines 2 r apart
 #: in the direction that makes the trip from the launch to the recovery point shortest;
 #: or the report's hourglass-then-rhombus, whose gaps are swept after it.
-EXPLORATIONS = ("transects", "clessidra-rombo")
+EXPLORATIONS: Final = ("transects", "clessidra-rombo")
+#: The planner keeps this many last readings (8 s at 10 Hz: :attr:`Planner.recent`).
+RECENT_KEPT: Final = 80
 #: What the exploration missed is swept only if it is at least this share of the area.
-SWEEP_MIN_FRACTION = 0.02
+SWEEP_MIN_FRACTION: Final = 0.02
 #: The online lawnmower flies every COARSE_K-th line first and the others on the way
 #: back (``transects.coarse_first``) when that trip is at most this much longer than the
 #: plain lawnmower's (or shorter: it ends beside its first line).
-INTERLEAVE_WITHIN = 0.08
+INTERLEAVE_WITHIN: Final = 0.08
 #: Lines 2 r x COARSE_K apart on the first pass: on the bench suite's patches the median
 #: distance flown to a reading at sogliaAvvicinamento falls from 553 m (plain) to 224 m
 #: (``benchmarks/bench_detection_orders.py``; 360 m every other line first).
-COARSE_K = 4
+COARSE_K: Final = 4
 #: The online lawnmower's lines come within r of this share of the area (the vehicle's
 #: true path, which rounds the corners, a little less: the bench asks for 95 %).
-EXPLORE_COVERAGE = 0.97
-PHASES = ("explore", "approach", "circumnavigate", "reverse", "return", "done")
+EXPLORE_COVERAGE: Final = 0.97
+PHASES: Final = ("explore", "approach", "circumnavigate", "reverse", "return", "done")
 #: Phases whose lists are steered stretches, replaced before their end.
-STEERED = ("approach", "circumnavigate", "reverse")
+STEERED: Final = ("approach", "circumnavigate", "reverse")
 #: A patch gone round is remembered as the map's soglia cells grown by this much (m).
-KNOWN_PATCH_GROWTH_M = 6.0
+KNOWN_PATCH_GROWTH_M: Final = 6.0
 #: The safe return keeps this far (m) from every map cell at or above soglia.
-RETURN_MARGIN_M = 2.5
+RETURN_MARGIN_M: Final = 2.5
 #: Readings this fraction of soglia, this far (m) outside a patch gone round, mean it moved.
-MOVED_FRACTION = 0.8
-MOVED_DISTANCE_M = 2.0
+MOVED_FRACTION: Final = 0.8
+MOVED_DISTANCE_M: Final = 2.0
 #: Gone round again, a patch whose area changed by less than this ratio and that moved is
 #: taken to drift at the pace its centroid moved (see drift_since).
-DRIFT_AREA_RATIO = 1.5
+DRIFT_AREA_RATIO: Final = 1.5
 #: An exploration leg that crosses a patch gone round is flown up to this far (m) outside
 #: the margin routes keep from it, then round it.
-HUG_OFFSET_M = 0.5
+HUG_OFFSET_M: Final = 0.5
 #: A moved patch is gone round again at most this many times at MOVED_FRACTION x soglia
 #: (after that, only where the readings reach soglia: never across it).
-MAX_REVISITS = 3
+MAX_REVISITS: Final = 3
 #: A vehicle within the border clearance first goes this far (m) inside it.
-BACK_INSIDE_M = 1.5
+BACK_INSIDE_M: Final = 1.5
 #: ... to a point beside the patches gone round: points WAY_IN_STEP_M (m) apart on that
 #: edge are tried, at most WAY_IN_TRIES of them, nearest first.
-WAY_IN_STEP_M = 0.5
-WAY_IN_TRIES = 400
+WAY_IN_STEP_M: Final = 0.5
+WAY_IN_TRIES: Final = 400
 #: ... or, if no straight leg gets there, back along the arc just flown (ended within
 #: WAY_BACK_FROM_M, m, of the vehicle), through its points WAY_BACK_STEP_M (m) apart.
-WAY_BACK_FROM_M = 5.0
-WAY_BACK_STEP_M = 2.0
+WAY_BACK_FROM_M: Final = 5.0
+WAY_BACK_STEP_M: Final = 2.0
 #: The safe return ends HOLD_INSIDE_FRACTION of the border clearance inside the border,
 #: and at least HOLD_INSIDE_M (m; never more than the clearance): an operator who sets a
 #: wide clearance for a vehicle that overshoots (a boat) gets its hold point further in.
-HOLD_INSIDE_M = 0.3
-HOLD_INSIDE_FRACTION = 0.3
+HOLD_INSIDE_M: Final = 0.3
+HOLD_INSIDE_FRACTION: Final = 0.3
 #: ... and this fraction of ``nav_uncertainty_m`` inside (the vehicle's own error); the
 #: guard's model flights keep the same (no more: the hold point must stay reachable).
-HOLD_INSIDE_NAV_FRACTION = 0.5
+HOLD_INSIDE_NAV_FRACTION: Final = 0.5
 #: Heading home on a time budget: the way home is taken as RETURN_DETOUR x the straight
 #: distance (routes round patches and along the clearance), plus RETURN_RESERVE_S (s).
-RETURN_DETOUR = 1.4
-RETURN_RESERVE_S = 30.0
+RETURN_DETOUR: Final = 1.4
+RETURN_RESERVE_S: Final = 30.0
 #: Within RETURN_ROUTED_FROM x that of the budget's end, the way home is routed every
 #: RETURN_ROUTE_EVERY_S (s), and reckoned by the longer of the two.
-RETURN_ROUTED_FROM = 4.0
-RETURN_ROUTE_EVERY_S = 30.0
+RETURN_ROUTED_FROM: Final = 4.0
+RETURN_ROUTE_EVERY_S: Final = 30.0
 #: ... at the cruise speed less the current, and never less than this fraction of it.
-RETURN_SLOWEST_FRACTION = 0.25
+RETURN_SLOWEST_FRACTION: Final = 0.25
 #: Exploration patterns are flown by the stub's model before they are sent: an excursion
 #: outside the area beyond this (m) insets them that much more, at most this many times.
-KEEP_INSIDE_TOLERANCE_M = 0.2
-KEEP_INSIDE_TRIES = 4
+KEEP_INSIDE_TOLERANCE_M: Final = 0.2
+KEEP_INSIDE_TRIES: Final = 4
 #: The way home, and each exploration list, ends slowly enough for the vehicle to coast
 #: this far (m) at most past it (or to turn tightly onto what follows);
-ARRIVAL_COAST_M = 0.5
+ARRIVAL_COAST_M: Final = 0.5
 #: ... from a waypoint added where braking starts, unless one is already this near (m).
-BRAKE_POINT_NEAR_M = 0.5
+BRAKE_POINT_NEAR_M: Final = 0.5
 #: The mission manager's states (Zeno): the current is estimated only on them.
-ZENO_STATES = ("IDLE", "READY", "RUNNING", "PAUSED", "COMPLETED")
+ZENO_STATES: Final = ("IDLE", "READY", "RUNNING", "PAUSED", "COMPLETED")
 #: A vehicle that heads for a waypoint while the water sets it sideways at k x its speed
 #: bows off the leg by about CURVE_FACTOR x k x the leg's length (a pursuit curve): legs
 #: are cut so that the bow stays under CURVE_DEVIATION_M, never shorter than MIN_LEG_M,
 #: once the current reaches CURRENT_RATIO of the speed, after CURRENT_TRUST_S of samples.
-CURVE_FACTOR = 0.37
-CURVE_DEVIATION_M = 0.3
-MIN_LEG_M = 3.0
-CURRENT_RATIO = 0.05
-CURRENT_TRUST_S = 60.0
+CURVE_FACTOR: Final = 0.37
+CURVE_DEVIATION_M: Final = 0.3
+MIN_LEG_M: Final = 3.0
+CURRENT_RATIO: Final = 0.05
+CURRENT_TRUST_S: Final = 60.0
 #: Until then, the exploration's first stretch is cut as for a current this fraction of
 #: the speed (the bench's current family goes up to 0.3).
-UNKNOWN_CURRENT_RATIO = 0.3
+UNKNOWN_CURRENT_RATIO: Final = 0.3
 #: That stretch is what the vehicle flies in this many times CURRENT_TRUST_S. The samples
 #: on the turns at the cut legs' waypoints do not count, so in a cross-current the estimate
 #: can come later (131 s on the bench's lake current_2 at 0.3 m/s): a vehicle that reaches
 #: the end of the stretch without it has the next stretch cut too.
-UNKNOWN_STRETCH_TRUSTS = 1.5
+UNKNOWN_STRETCH_TRUSTS: Final = 1.5
 #: A vehicle that goes round patches slower than it cruises slows down to that speed when
 #: the readings' trend (over WARY_FIT_S) would reach sogliaAvvicinamento within its braking
 #: time plus WARY_LEAD_S, so that it meets a patch slow enough to turn along it; it speeds
 #: up again when the readings of the last WARY_CLEAR_S average under WARY_CLEAR_FRACTION
 #: of sogliaAvvicinamento.
-WARY_FIT_S = 1.0
-WARY_LEAD_S = 2.0
-WARY_CLEAR_S = 5.0
-WARY_CLEAR_FRACTION = 0.25
+WARY_FIT_S: Final = 1.0
+WARY_LEAD_S: Final = 2.0
+WARY_CLEAR_S: Final = 5.0
+WARY_CLEAR_FRACTION: Final = 0.25
 #: A vehicle that needs more than WARY_RISE_BRAKING_M to brake to the contour speed also
 #: slows down at the first sign of a patch, a trend too faint to extrapolate through the
 #: noise: the last WARY_FIT_S of readings WARY_RISE_SIGMAS standard errors (and at least
 #: WARY_RISE_MIN_PCT) above those of the seconds before, the water it came through. At
 #: 1.5 m/s it brakes over 4 m, more than a small patch's edge from 2 % to the level.
-WARY_RISE_BRAKING_M = 2.0
-WARY_RISE_SIGMAS = 3.0
-WARY_RISE_MIN_PCT = 1.5
+WARY_RISE_BRAKING_M: Final = 2.0
+WARY_RISE_SIGMAS: Final = 3.0
+WARY_RISE_MIN_PCT: Final = 1.5
 #: Exploring with a tracker that has ``look_beside``: readings whose 1 s mean rose past
 #: LOOK_FRACTION of sogliaAvvicinamento and fell back without reaching it passed a patch
 #: beside the line. The vehicle goes back to where they peaked and looks 2 r to the side
 #: (each side the map has not covered, inside the area), then goes on along the line: the
 #: next line would meet the patch only after the rest of this one and the turn.
-LOOK_FRACTION = 0.25
+LOOK_FRACTION: Final = 0.25
 
 
 @dataclass(frozen=True)
@@ -351,6 +353,8 @@ class Planner:
         self.inspect_period_s = 0.5
         self.next_inspection_t = 0.0
         self.known_patches: BaseGeometry = Polygon()
+        #: Their bounding box (Local m: a min, b min, a max, b max), None while there are none.
+        self.known_bounds: tuple[float, float, float, float] | None = None
         #: A fixed mission to fly instead of exploring (``simulate --mission``): no detection.
         self.replay = tuple(replay) if replay else None
         #: Every patch gone round, as routes keep clear of it (Local m).
@@ -362,7 +366,10 @@ class Planner:
         #: (t s, a m, b m, c percent) of the readings going round the patch being tracked.
         self.patch_readings: list[tuple[float, float, float, float]] = []
         #: The last readings: (t s, c percent, a m, b m), newest last.
-        self.recent: deque[tuple[float, float, float, float]] = deque(maxlen=80)
+        self.recent: deque[tuple[float, float, float, float]] = deque(maxlen=RECENT_KEPT)
+        #: Readings still to come before :attr:`recent` holds none that came out of time
+        #: order (0: its times never go down, see :meth:`recent_since`).
+        self._recent_unordered = 0
         #: (t s, a m, b m) of the last navigation fixes, to place lagged readings.
         self._track: deque[tuple[float, float, float]] = deque(
             maxlen=int(20 * (params.sensor_lag_s + 2.0))
@@ -555,9 +562,22 @@ class Planner:
         speed = math.hypot(*self.current.ne_mps)
         return self.leg_step_m() is None or speed < 1.5 * self._legs_cut_for_mps
 
+    def recent_since(self, t0_s: float) -> list[tuple[float, float, float, float]]:
+        """The readings of :attr:`recent` taken at or after ``t0_s`` (s), oldest first:
+        ``[r for r in self.recent if r[0] >= t0_s]``, found from the newest back while their
+        times never go down (asked several times a second, for a second or two of 8)."""
+        recent = self.recent
+        if self._recent_unordered:
+            return [r for r in recent if r[0] >= t0_s]
+        n = len(recent)
+        k = n
+        while k > 0 and recent[k - 1][0] >= t0_s:
+            k -= 1
+        return [recent[i] for i in range(k, n)]
+
     def _mean_reading(self, window_s: float) -> float | None:
         """Mean of the readings (percent) of the last ``window_s`` seconds, None if none."""
-        recent = [r[1] for r in self.recent if r[0] >= self.t_s - window_s]
+        recent = [r[1] for r in self.recent_since(self.t_s - window_s)]
         return sum(recent) / len(recent) if recent else None
 
     def _rising_to(self) -> float | None:
@@ -565,7 +585,7 @@ class Planner:
         contour speed: the last WARY_FIT_S seconds' linear trend carried over the braking
         time plus WARY_LEAD_S, less two standard deviations of that prediction (the
         readings' noise); None with too few readings."""
-        recent = [(r[0], r[1]) for r in self.recent if r[0] >= self.t_s - WARY_FIT_S]
+        recent = [(r[0], r[1]) for r in self.recent_since(self.t_s - WARY_FIT_S)]
         if len(recent) < 5:
             return None
         t, c = np.asarray(recent).T
@@ -589,7 +609,7 @@ class Planner:
         the spread is the earlier readings' own (clipped at 0 %, they are not Gaussian)."""
         if self._braking_m() <= WARY_RISE_BRAKING_M:
             return False
-        now = [r[1] for r in self.recent if r[0] >= self.t_s - WARY_FIT_S]
+        now = [r[1] for r in self.recent_since(self.t_s - WARY_FIT_S)]
         before = [r[1] for r in self.recent if r[0] < self.t_s - 1.5 * WARY_FIT_S]
         if len(now) < 5 or len(before) < 10:
             return False
@@ -750,6 +770,10 @@ class Planner:
             # in a tenth of a second): an exponential mean of their half-square.
             d = c_pct - self.recent[-1][1]
             self.noise_var = 0.995 * self.noise_var + 0.005 * min(0.5 * d * d, 400.0)
+        if self._recent_unordered:
+            self._recent_unordered -= 1
+        if self.recent and t_s < self.recent[-1][0]:
+            self._recent_unordered = RECENT_KEPT  # until that pair has left the deque
         self.recent.append((t_s, c_pct, a, b))
         if self.phase in ("circumnavigate", "reverse"):
             # Where the vehicle is: the estimate undoes the sensor's lag itself.
@@ -804,7 +828,7 @@ class Planner:
             and self._look_resume[0].distance(Point(self.pos_local)) > 2.0 * self.params.radius_m
         ):
             self._look_resume = None  # the look flown: back on the line, and on along it
-        window = [r for r in self.recent if r[0] >= self.t_s - 1.0]
+        window = self.recent_since(self.t_s - 1.0)
         if len(window) < 5:
             return
         mean = sum(r[1] for r in window) / len(window)
@@ -1437,6 +1461,8 @@ class Planner:
                 [self.known_patches, unary_union([core, halo]).buffer(KNOWN_PATCH_GROWTH_M)]
             )
             shapely.prepare(self.known_patches)  # asked every half second from now on
+            a0, b0, a1, b1 = self.known_patches.bounds
+            self.known_bounds = (float(a0), float(b0), float(a1), float(b1))
 
     def estimate_patch(self, completed: bool, arc: bool = False) -> None:
         """Estimate the patch just gone round (all the way: ``completed``; from border to
@@ -1527,10 +1553,16 @@ class Planner:
 
     def in_known_patch(self) -> bool:
         """True if the vehicle is within a patch already gone round (grown by a margin)."""
+        bounds = self.known_bounds
+        if bounds is None:
+            return False
+        a, b = self.pos_local
+        # Outside their bounding box no patch holds the vehicle: GEOS is not asked (most of
+        # the mission, and a call into shapely costs more than the test).
+        if a < bounds[0] or a > bounds[2] or b < bounds[1] or b > bounds[3]:
+            return False
         # A point intersects a region exactly when the region covers it.
-        return not self.known_patches.is_empty and bool(
-            shapely.intersects_xy(self.known_patches, *self.pos_local)
-        )
+        return bool(shapely.intersects_xy(self.known_patches, a, b))
 
     def known_patch_moved(self) -> bool:
         """True if the last second's readings reach MOVED_FRACTION x soglia although the vehicle
@@ -1540,7 +1572,7 @@ class Planner:
         the exploration would take it across)."""
         if self.patches.is_empty:
             return False
-        recent = [r[1] for r in self.recent if r[0] >= self.t_s - 1.0]
+        recent = [r[1] for r in self.recent_since(self.t_s - 1.0)]
         mean = sum(recent) / len(recent) if recent else 0.0
         if mean < 100.0 * self.params.soglia * MOVED_FRACTION:
             return False

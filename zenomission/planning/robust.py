@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Final
 
 import numpy as np
 import shapely
@@ -56,18 +57,18 @@ from zenomission.planning.planner import Finished, Fly, Lost, Planner, Step
 from zenomission.route import into
 
 #: Zeno's turning radius (m): 0.5 m/s at 20 deg/s. The law's gains were tuned on it.
-ZENO_TURN_RADIUS_M = 0.5 / math.radians(20.0)
+ZENO_TURN_RADIUS_M: Final = 0.5 / math.radians(20.0)
 #: A loop round a patch is at least this long (m) per full turn: less is a vehicle turning
 #: on the spot (or nearly), not going round anything.
-LOOP_MIN_M = 10.0
+LOOP_MIN_M: Final = 10.0
 #: The law's arcs are never tighter than this fraction of the acceptance radius (m), so
 #: that their waypoints lie outside it (at Zeno's 0.5 m/s the escape arc's radius is
 #: 0.72 m, its points 1.2 m away: unchanged; at 0.3 m/s it was 0.43 m, its points 0.85 m
 #: and 0.29 m away).
-MIN_ARC_RADIUS_FRACTION = 0.7
+MIN_ARC_RADIUS_FRACTION: Final = 0.7
 #: A squeeze whose waypoints (clamped into the clearance) lie all nearer than this (m) to
 #: the vehicle makes no progress: it is over.
-SQUEEZE_PROGRESS_M = 1.5
+SQUEEZE_PROGRESS_M: Final = 1.5
 
 
 def fit_rate(t_s: np.ndarray, c: np.ndarray) -> tuple[float, float]:
@@ -86,7 +87,7 @@ def fit_rate(t_s: np.ndarray, c: np.ndarray) -> tuple[float, float]:
     return float(coef[1]), float(coef[0])
 
 
-_EPS = float(np.finfo(float).eps)
+_EPS: Final = float(np.finfo(float).eps)
 
 
 def fit_circle(points_m: np.ndarray) -> tuple[float, float, float] | None:
@@ -164,19 +165,19 @@ def arc_points(
 
 
 #: Approaching, the vehicle is on the level (and goes round) within this fraction of it.
-APPROACH_BAND = 0.15
+APPROACH_BAND: Final = 0.15
 #: ... and below it, climbs the gradient of the readings of its last APPROACH_FIT_M (m).
-APPROACH_FIT_M = 8.0
+APPROACH_FIT_M: Final = 8.0
 #: A vehicle inside the patch slower than this fraction of the tracking speed (standing
 #: through replacements) heads for a place below the level at least BACK_OUT_MIN_M (m)
 #: and at most BACK_OUT_MAX_M away.
-BACK_OUT_BELOW_SPEED = 0.5
-BACK_OUT_MIN_M = 0.5
-BACK_OUT_MAX_M = 5.0
+BACK_OUT_BELOW_SPEED: Final = 0.5
+BACK_OUT_MIN_M: Final = 0.5
+BACK_OUT_MAX_M: Final = 5.0
 #: Turned back at the border with no track to retrace and no recent reading below the
 #: level, the vehicle heads 2 m towards that place, kept inside the area, if that leaves it
 #: at least this far (m) to go.
-BACK_OUT_STEP_M = 1.0
+BACK_OUT_STEP_M: Final = 1.0
 
 
 # A tracker is what a user extends: subclasses written in plain Python (see setup.py).
@@ -306,7 +307,7 @@ class RobustTracker:
 
     def _estimate(self, planner: Planner) -> tuple[float, float]:
         window = self._window_s(planner)
-        recent = [r for r in planner.recent if r[0] >= planner.t_s - window]
+        recent = planner.recent_since(planner.t_s - window)
         if not recent:
             return 0.0, 0.0
         arr = np.asarray(recent)
@@ -343,7 +344,7 @@ class RobustTracker:
 
     def detect(self, planner: Planner) -> Fly | None:
         """Start as soon as the readings of the last second average sogliaAvvicinamento."""
-        recent = [r[1] for r in planner.recent if r[0] >= planner.t_s - 1.0]
+        recent = [r[1] for r in planner.recent_since(planner.t_s - 1.0)]
         if not recent or sum(recent) / len(recent) < 100.0 * planner.params.soglia_avvicinamento:
             return None
         self.reset()
@@ -592,7 +593,7 @@ class RobustTracker:
         """The field's gradient across the level (percent per metre), from the readings of
         the approach: their rise against the distance flown (a lower bound of the
         gradient's size), kept within 2..40."""
-        pts = [r for r in planner.recent if r[0] >= planner.t_s - 8.0]
+        pts = planner.recent_since(planner.t_s - 8.0)
         if len(pts) < 10:
             return
         arr = np.asarray(pts)
@@ -758,7 +759,7 @@ class RobustTracker:
         """The unit Local vector (a, b) up the plane fitted to the last ``escape_window_s``
         of readings and its slope (percent per metre), or None if their positions lie too
         near a line to show a gradient."""
-        recent = [r for r in planner.recent if r[0] >= planner.t_s - self.escape_window_s]
+        recent = planner.recent_since(planner.t_s - self.escape_window_s)
         return plane_gradient(np.asarray([(r[2], r[3], r[1]) for r in recent]))
 
     def _back_out(self, planner: Planner) -> tuple[float, float, float] | None:

@@ -29,6 +29,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass, field
+from typing import Final
 
 import numpy as np
 from mypy_extensions import mypyc_attr
@@ -37,10 +38,10 @@ from shapely.geometry.base import BaseGeometry
 
 from zenomission.planning.planner import Finished, Fly, Lost, Planner, Step
 
-BAND = 0.05
-THETAS_DEG = tuple(range(120, 155, 5))
-MIN_WAYPOINT_M = 1.0
-CLOSE_LOOP_M = 3.0
+BAND: Final = 0.05
+THETAS_DEG: Final = tuple(range(120, 155, 5))
+MIN_WAYPOINT_M: Final = 1.0
+CLOSE_LOOP_M: Final = 3.0
 
 
 @dataclass(frozen=True)

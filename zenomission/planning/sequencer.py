@@ -18,13 +18,13 @@ quoting what the vehicle last said.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Protocol
+from typing import Final, Protocol
 
 from zenomission.mission import Waypoint
 from zenomission.planning.command import CommandStats
 
 #: States in which the vehicle is not flying a list.
-STANDING = ("IDLE", "READY", "PAUSED")
+STANDING: Final = ("IDLE", "READY", "PAUSED")
 
 
 class Link(Protocol):

@@ -7,6 +7,8 @@ own vehicle), so that ``simulate --autopilot ardupilot`` steers as ``fly`` does.
 
 from __future__ import annotations
 
+from typing import Final
+
 import numpy as np
 
 #: A steering target goes this many seconds of travel ahead of the vehicle (Rover: a
@@ -14,12 +16,12 @@ import numpy as np
 #: nearest with the stretch's velocity there: any lead is a position error its position
 #: controller closes on top of that velocity (1 s took a BlueROV2 round the patch at a
 #: median 0.83 m/s for 0.5 commanded in ArduSub SITL; 0.3 s at 0.64; none at 0.55).
-CARROT_S = 5.0
-LEAD_S = 0.0
+CARROT_S: Final = 5.0
+LEAD_S: Final = 0.0
 #: Steering targets are sent at this period (s of the vehicle's time).
-TARGET_PERIOD_S = 0.5
+TARGET_PERIOD_S: Final = 0.5
 #: A waypoint counts as reached within this distance (m), as the stub's.
-ACCEPT_M = 1.0
+ACCEPT_M: Final = 1.0
 
 
 def point_ahead(

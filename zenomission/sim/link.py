@@ -21,7 +21,7 @@ from __future__ import annotations
 import heapq
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Final
 
 import numpy as np
 
@@ -30,13 +30,13 @@ from zenomission.mission import Waypoint
 from zenomission.sim.vehicle import Vehicle
 
 #: The state is reported at this period (s) besides every change.
-REPORT_PERIOD_S = 1.0
+REPORT_PERIOD_S: Final = 1.0
 #: The vehicle re-requests a lost mission item after this long (s), then RETRY_S, and
 #: never sooner than 1.5 round trips (the ``sitl`` stub's values).
-FIRST_RETRY_S = 1.5
-RETRY_S = 0.5
+FIRST_RETRY_S: Final = 1.5
+RETRY_S: Final = 0.5
 #: How an upload travels: one message (ROS) or the MAVLink mission protocol.
-PROTOCOLS = ("ros", "mavlink")
+PROTOCOLS: Final = ("ros", "mavlink")
 
 
 def mission_transfer_s(count: int, rtt_s: float, lost: Callable[[], bool]) -> float:

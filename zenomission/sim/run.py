@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Final
 
 import numpy as np
 
@@ -37,15 +38,15 @@ from zenomission.sim.scenario import Scenario
 from zenomission.sim.sensor import Sensor
 from zenomission.sim.vehicle import State, Vehicle
 
-NAV_HZ = 10.0
+NAV_HZ: Final = 10.0
 #: The vehicles ``simulate`` flies: Zeno's mission manager, or ArduPilot.
-AUTOPILOTS = ("zeno", "ardupilot")
+AUTOPILOTS: Final = ("zeno", "ardupilot")
 #: How the loop steps: ``block`` takes the planner's quiet paths where nothing can
 #: happen (see :meth:`Planner.quiet_tick`), ``step`` calls it in full on every step (the
 #: reference: both give the same log, byte for byte).
-STEPPINGS = ("block", "step")
+STEPPINGS: Final = ("block", "step")
 #: The vehicle is integrated in steps no longer than this (s).
-MAX_STEP_S = 0.1
+MAX_STEP_S: Final = 0.1
 
 
 class _Clock:

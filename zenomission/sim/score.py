@@ -381,7 +381,7 @@ def exploration_figures(result: RunResult) -> dict[str, Any]:
     apart, from the same launch point to the recovery point) is estimated to take (s)."""
     params = result.params
     period = float(np.median(np.diff(result.arrays()[0]))) if len(result.t) > 1 else 0.0
-    exploring = np.array([p == "explore" for p in result.phase], dtype=bool)
+    exploring = np.asarray(result.phase, dtype=object) == "explore"
     path = path_en(result)[exploring]
     poly = area_polygon_en(result)
     coverage = 0.0
@@ -450,12 +450,15 @@ def command_figures(result: RunResult) -> dict[str, Any]:
     assert result.planner is not None
     stats = result.planner.commander.stats
     steered = sum(1 for _, steer in stats.upload_times if steer)
-    tracking = sum(1 for p in result.phase if p in ("approach", "circumnavigate", "reverse"))
+    phases = Counter(result.phase)
+    tracking = sum(phases[p] for p in ("approach", "circumnavigate", "reverse"))
     period = (result.t[-1] - result.t[0]) / (len(result.t) - 1) if len(result.t) > 1 else 0.0
     tracking_s = tracking * period
     states = result.state
     first = next((k for k, s in enumerate(states) if s not in STANDING_STATES), len(states))
-    standing = sum(1 for s in states[first:] if s in STANDING_STATES)
+    counts = Counter(states)
+    # Every record before the first flying one stands.
+    standing = sum(counts[s] for s in STANDING_STATES) - first
     flown = len(states) - first
     latencies = [b - a for a, b in stats.replacements]
     return {

@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from dataclasses import field as dataclass_field
+from typing import Final
 
 import numpy as np
 
@@ -25,8 +26,8 @@ from zenomission.sim.field import Field
 from zenomission.sim.pointfield import PointField
 from zenomission.sim.scenario import Scenario
 
-FULL_SCALE_V = 5.0
-GAIN_V_PER_PCT = FULL_SCALE_V / 100.0
+FULL_SCALE_V: Final = 5.0
+GAIN_V_PER_PCT: Final = FULL_SCALE_V / 100.0
 
 
 def volts2percent(volts: float) -> float:
@@ -35,7 +36,7 @@ def volts2percent(volts: float) -> float:
 
 
 #: Noise is drawn this many values at a time (same stream for the same seed).
-_BLOCK = 4096
+_BLOCK: Final = 4096
 
 
 @dataclass

@@ -37,6 +37,7 @@ import enum
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Final
 
 import numpy as np
 from mypy_extensions import mypyc_attr
@@ -57,7 +58,7 @@ class State(enum.Enum):
 
 
 #: command -> {state it is legal in: state it leads to}
-TRANSITIONS: dict[str, dict[State, State]] = {
+TRANSITIONS: Final[dict[str, dict[State, State]]] = {
     "upload": {State.IDLE: State.READY},
     "start": {State.READY: State.RUNNING, State.PAUSED: State.RUNNING},
     "pause": {State.RUNNING: State.PAUSED},
@@ -65,21 +66,21 @@ TRANSITIONS: dict[str, dict[State, State]] = {
 }
 
 
-_PI = math.pi
-_TWO_PI = 2 * math.pi
+_PI: Final = math.pi
+_TWO_PI: Final = 2 * math.pi
 
 #: A vehicle that stops at its waypoints reaches one within this (m), at this speed (m/s).
-STOP_RADIUS_M = 0.3
-CREEP_MPS = 0.05
+STOP_RADIUS_M: Final = 0.3
+CREEP_MPS: Final = 0.05
 #: A GUIDED target's position error is closed at this rate (1/s), the vehicle going at
 #: most GUIDED_OVERSPEED x the target's speed. Measured, not ArduSub's PSC_POSXY_P (2.5,
 #: under its input shaping): targets 0.3 s and 1 s of travel ahead took ArduSub SITL round
 #: a patch at 0.64 and 0.83 m/s for 0.5 commanded (0.55 with none): 0.6 m/s per m ahead.
-GUIDED_POS_P = 0.6
-GUIDED_OVERSPEED = 2.0
+GUIDED_POS_P: Final = 0.6
+GUIDED_OVERSPEED: Final = 2.0
 #: ... at this multiple of the vehicle's acceleration (ArduSub SITL turned at up to
 #: 0.43 m/s2 going round a patch in GUIDED, where its AUTO legs brake at 0.2).
-GUIDED_ACCEL_FACTOR = 2.0
+GUIDED_ACCEL_FACTOR: Final = 2.0
 
 
 @dataclass(frozen=True)
@@ -115,7 +116,7 @@ def wrap_pi(angle_rad: float) -> float:
 
 #: A heading this close (rad) to the waypoint's is flown as a straight line by the
 #: planner's model flights (see :meth:`Vehicle.straight_steps`).
-STRAIGHT_ERR_RAD = 1e-11
+STRAIGHT_ERR_RAD: Final = 1e-11
 
 
 # Tests and users make vehicles that refuse or misbehave by subclassing it (see setup.py).
