@@ -13,7 +13,8 @@ simulation and its scoring; default the slowest, the basin's polygon_0, robust t
 in a fresh process under ``valgrind --tool=callgrind``, start-up and imports included.
 With ``--baseline REF`` the same mission is counted for that commit too (built from a
 ``git worktree`` into a temporary ``--target`` directory, compiled like this install
-where a C compiler is), both at once, and the ratio printed. A run takes about 50 x as
+where a C compiler is), both at once, and the ratio printed. Both have their bytecode
+compiled beforehand (pip does it for the baseline). A run takes about 50 x as
 long as the mission (2-4 minutes for the default); the baseline's build adds 2-3.
 """
 
@@ -117,6 +118,10 @@ def main() -> None:
         raise SystemExit("valgrind not found (Debian: apt install valgrind)")
     area, stem = args.mission.split("/")
     family, seed = stem.rsplit("_", 1)
+    # The package's bytecode, as an installed package has it (see bench_simulate.py): a
+    # module compiled on import would be counted too.
+    package = Path(__import__("zenomission").__file__).parent
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(package)], check=True)
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
         pairs = write_suite(tmp / "suite", (family,), seeds=int(seed) + 1)
