@@ -131,3 +131,54 @@ def test_a_rectangle_drawn_along_meridians_has_one_canonical_order(
     canonical = WorkArea.from_vertices(typed).vertices_ll_deg
     assert canonical == WorkArea.from_vertices(corners).vertices_ll_deg
     assert canonical_order(canonical) == (0, 1, 2, 3)
+
+
+@given(
+    convex_quads(),
+    st.floats(0.0, 30.0),
+    st.lists(st.tuples(st.floats(-0.3, 1.3), st.floats(-0.3, 1.3)), min_size=1, max_size=20),
+)
+@settings(max_examples=150, deadline=None)
+def test_inner_edges_give_the_distance_geos_gives(
+    quad: tuple[tuple[float, float], ...],
+    clearance_m: float,
+    where: list[tuple[float, float]],
+) -> None:
+    """The depth from the inner area's sides is GEOS's distance to its border inside (to
+    1e-9 m), and negative outside: what lets the guard skip GEOS for points well inside."""
+    from shapely.geometry import Point
+
+    from zenomission.planning.guard import depth_m
+
+    area = WorkArea.from_vertices(quad)
+    zone = area.inner(clearance_m)
+    edges = area.inner_edges(clearance_m)
+    if zone.is_empty:
+        assert edges == ()
+        return
+    assert len(edges) >= 3
+    lo, hi = area.vertices_local_m.min(axis=0), area.vertices_local_m.max(axis=0)
+    for fa, fb in where:
+        a, b = lo + (hi - lo) * np.array([fa, fb])
+        depth = depth_m(edges, float(a), float(b))
+        p = Point(a, b)
+        if zone.covers(p):
+            assert abs(depth - zone.exterior.distance(p)) < 1e-9
+        else:
+            assert depth < 1e-9
+
+
+@given(convex_quads(), st.lists(st.tuples(st.floats(0, 1), st.floats(0, 1)), max_size=12))
+@settings(max_examples=60, deadline=None)
+def test_to_local_many_is_to_local_one_by_one(
+    quad: tuple[tuple[float, float], ...], where: list[tuple[float, float]]
+) -> None:
+    """Converted together, remembered or not, the same floats as one at a time."""
+    area = WorkArea.from_vertices(quad)
+    lo, hi = area.vertices_local_m.min(axis=0), area.vertices_local_m.max(axis=0)
+    lls = [area.to_geodetic(lo + (hi - lo) * np.array(f)) for f in where]
+    fresh = WorkArea.from_vertices(quad)
+    single = [tuple(fresh.to_local(ll).tolist()) for ll in lls]
+    assert area.to_local_many(lls[: len(lls) // 2]) == single[: len(lls) // 2]
+    assert area.to_local_many(lls) == single  # half of them remembered by now
+    assert area.to_local_many([]) == []

@@ -176,3 +176,30 @@ def test_cells_region_is_the_union_of_the_cells_boxes(
         [box(i * cell_a, j * cell_b, (i + 1) * cell_a, (j + 1) * cell_b) for i, j in idx]
     )
     assert cells_region(idx, cell_a, cell_b).wkb == expected.wkb
+
+
+def test_waypoints_remembered_are_the_ones_converted_afresh(lake: Params) -> None:
+    """The planner remembers each Local point's geodetic position: a list sent again (the
+    exploration at each restart), or one that shares points with an earlier one, gets
+    the same floats as all its points converted at once."""
+    from zenomission.planning.planner import Planner
+
+    class Recorder:
+        busy = False
+
+        def replace(self, waypoints: tuple[Waypoint, ...], steer: bool = False) -> None:
+            pass
+
+    planner = Planner(lake, RobustTracker(), Recorder(), lambda t, s: None)  # type: ignore[arg-type]
+    v = lake.area.vertices_local_m
+    pts = [tuple(v[0] + f * (v[2] - v[0])) for f in np.linspace(0.1, 0.9, 7)]
+    first = planner.waypoints(pts[:4])
+    again = planner.waypoints(pts, speed_mps=0.3)
+    lat, lon = lake.area.frame.local2geodetic([p[0] for p in pts], [p[1] for p in pts])
+    assert [w.ll for w in again] == list(zip(lat.tolist(), lon.tolist(), strict=True))
+    assert [w.ll for w in first] == [w.ll for w in again[:4]]
+    assert [w.name for w in again] == [f"P{i}" for i in range(7)]
+    assert {w.speed_mps for w in again} == {0.3} and {w.speed_mps for w in first} == {
+        lake.speed_mps
+    }
+    assert planner.waypoints([]) == ()

@@ -8,6 +8,7 @@ canonical order; :func:`canonical_order` tells how a file's order differs from i
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
 
@@ -198,6 +199,26 @@ class WorkArea:
             self._local_of[key] = local
         return np.array(local)
 
+    def to_local_many(self, points_ll_deg: Sequence[LatLon]) -> list[tuple[float, float]]:
+        """:meth:`to_local` of each (lat, lon) deg, as (a, b) m tuples: those not yet
+        remembered converted in one call to pyproj (the same floats as one by one)."""
+        keys = [(float(p[0]), float(p[1])) for p in points_ll_deg]
+        known = self._local_of
+        missing = [k for k in keys if k not in known]
+        if missing:
+            a, b = self.frame.geodetic2local([k[0] for k in missing], [k[1] for k in missing])
+            if len(known) + len(missing) > _LOCAL_OF_SIZE:
+                known.clear()
+            for k, a_m, b_m in zip(missing, a.tolist(), b.tolist(), strict=True):
+                known[k] = (a_m, b_m)
+        return [known[k] for k in keys]
+
+    def inner_edges(self, clearance_m: float) -> tuple[tuple[float, float, float], ...]:
+        """The lines bounding :meth:`inner` (``clearance_m`` m) as (n_a, n_b, c): unit
+        inward normal and offset, so that n . p - c (m) is a point's distance inside that
+        side's line. Remembered, as :meth:`inner`. Empty where the inner area is."""
+        return _inner_edges(self, float(clearance_m))
+
     def to_geodetic(self, point_local_m: FloatArray | tuple[float, float]) -> LatLon:
         """Local (a, b) m -> geodetic (lat, lon) deg."""
         lat, lon = self.frame.local2geodetic(point_local_m[0], point_local_m[1])
@@ -227,3 +248,23 @@ class WorkArea:
 def _inner(area: WorkArea, clearance_m: float) -> Polygon:
     """:meth:`WorkArea.inner` of a positive clearance (m)."""
     return area.polygon.buffer(-clearance_m, join_style="mitre")
+
+
+@lru_cache(maxsize=256)
+def _inner_edges(area: WorkArea, clearance_m: float) -> tuple[tuple[float, float, float], ...]:
+    """:meth:`WorkArea.inner_edges`: the inner polygon's own sides (a convex area's inner
+    area is convex), those shorter than a micrometre skipped."""
+    zone = area.inner(clearance_m)
+    if zone.is_empty or not isinstance(zone, Polygon):
+        return ()
+    pts = np.asarray(zone.exterior.coords, dtype=float)
+    # Counter-clockwise in (a, b): the inward normal of side p -> q is (q - p) turned left.
+    sign = 1.0 if zone.exterior.is_ccw else -1.0
+    out = []
+    for (pa, pb), (qa, qb) in zip(pts[:-1].tolist(), pts[1:].tolist(), strict=True):
+        length = math.hypot(qa - pa, qb - pb)
+        if length < 1e-6:
+            continue
+        na, nb = -sign * (qb - pb) / length, sign * (qa - pa) / length
+        out.append((na, nb, na * pa + nb * pb))
+    return tuple(out)

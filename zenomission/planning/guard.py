@@ -68,9 +68,19 @@ BACK_IN_M: Final = 0.5
 UNKNOWN_CURRENT_HORIZON_S: Final = 120.0
 UNKNOWN_CURRENT_DIRECTIONS: Final = 8
 
+#: :func:`depth_m` (m) beyond TOLERANCE_M by which a point counts as inside without GEOS
+#: (far more than the two computations' rounding, 1e-13 m at a work area's size).
+DEPTH_SLACK_M: Final = 1e-6
+
 #: The vehicle's state for the model: (position Local m, heading rad from the a axis
 #: towards b, speed m/s, the water's velocity Local m/s).
 VehicleState = tuple[tuple[float, float], float, float, tuple[float, float]]
+
+
+def depth_m(edges: Sequence[tuple[float, float, float]], a_m: float, b_m: float) -> float:
+    """How far (m) Local (a, b) lies inside the convex polygon bounded by ``edges``
+    (:meth:`WorkArea.inner_edges`): its distance to the border, negative outside."""
+    return min(na * a_m + nb * b_m - c for na, nb, c in edges)
 
 
 def clamp_into_area(
@@ -80,10 +90,16 @@ def clamp_into_area(
     ``INSIDE_M`` (m) inside that, and the (index, metres outside it) of those moved."""
     zone = area.inner(inset_m) if inset_m > 0 else area.polygon
     inside = area.inner(inset_m + INSIDE_M)
+    edges = area.inner_edges(inset_m)
     out: list[Waypoint] = []
     moved: list[tuple[int, float]] = []
-    for i, wp in enumerate(waypoints):
-        p = area.to_local(wp.ll)
+    for i, (wp, local) in enumerate(
+        zip(waypoints, area.to_local_many([w.ll for w in waypoints]), strict=True)
+    ):
+        if edges and depth_m(edges, local[0], local[1]) > TOLERANCE_M + DEPTH_SLACK_M:
+            out.append(wp)  # well inside: what GEOS would say, without asking it
+            continue
+        p = np.array(local)
         q = Point(p)
         outside_m = float(zone.distance(q))
         if outside_m <= TOLERANCE_M:
@@ -164,8 +180,10 @@ class Guard(Wrapped):
         if state is None or not waypoints:
             return waypoints
         pos = state[0]
-        inside_m = self.area.distance_to_border_m(*pos)
-        if inside_m > TOLERANCE_M:
+        edges = self.area.inner_edges(0.0)
+        well_inside = bool(edges) and depth_m(edges, pos[0], pos[1]) > TOLERANCE_M + DEPTH_SLACK_M
+        inside_m = 0.0 if well_inside else self.area.distance_to_border_m(*pos)
+        if well_inside or inside_m > TOLERANCE_M:
             self.been_inside = True
             return waypoints
         # On the border too: each list it reaches where it stands creeps it a little further
@@ -200,7 +218,7 @@ class Guard(Wrapped):
         when farthest out; the worst of the currents not yet measured too (see
         UNKNOWN_CURRENT_HORIZON_S)."""
         pos, yaw, speed, current = state
-        pts = [tuple(float(x) for x in self.area.to_local(w.ll)) for w in waypoints]
+        pts = self.area.to_local_many([w.ll for w in waypoints])
         speeds = [w.speed_mps for w in waypoints]
         # Within MODEL_TOLERANCE_M of the area shrunk by MODEL_MARGIN_M: inside the area by
         # a centimetre, for what the model does not know (the current as estimated). A
@@ -210,7 +228,7 @@ class Guard(Wrapped):
 
         def flown(water_mps: tuple[float, float], max_s: float) -> tuple[float, int]:
             return excursion_leg_m(
-                pts,  # type: ignore[arg-type]
+                pts,
                 pos,
                 yaw,
                 self.area,
@@ -311,7 +329,9 @@ class Guard(Wrapped):
         # The waypoints nearest the border are moved in first, however far in they are
         # (a corner 2 m in is overshot by a 4 m turning radius).
         border = self.area.polygon.exterior
-        nearest = min(border.distance(Point(self.area.to_local(w.ll))) for w in waypoints)
+        nearest = min(
+            border.distance(Point(p)) for p in self.area.to_local_many([w.ll for w in waypoints])
+        )
         inset = max(self.inset_m, nearest)
         for _ in range(MODEL_TRIES):
             inset += out_m + INSIDE_M

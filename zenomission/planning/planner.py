@@ -55,6 +55,8 @@ from zenomission.route import Router, into, out_or_outward
 #: in the direction that makes the trip from the launch to the recovery point shortest;
 #: or the report's hourglass-then-rhombus, whose gaps are swept after it.
 EXPLORATIONS: Final = ("transects", "clessidra-rombo")
+#: How many Local points' geodetic positions :meth:`Planner.waypoints` remembers.
+LL_OF_KEPT: Final = 4096
 #: The planner keeps this many last readings (8 s at 10 Hz: :attr:`Planner.recent`).
 RECENT_KEPT: Final = 80
 #: What the exploration missed is swept only if it is at least this share of the area.
@@ -277,6 +279,8 @@ class Planner:
         self._route_due_t = 0.0
         rec = params.area.to_local(params.recovery_ll_deg)
         self._recovery_local = (float(rec[0]), float(rec[1]))
+        #: :meth:`waypoints`' geodetic (lat, lon deg) of each Local point (m) converted.
+        self._ll_of: dict[tuple[float, float], tuple[float, float]] = {}
         #: How much more than the clearance (m) the patterns had to keep from the border for
         #: the vehicle's corners at its speed (see _kept_inside): trackers keep it too.
         self.corner_margin_m = 0.0
@@ -431,12 +435,25 @@ class Planner:
         file's speed), with its depth and mode."""
         p = self.params
         speed = p.speed_mps if speed_mps is None else speed_mps
-        pts = np.asarray(points_local_m, dtype=float).reshape(-1, 2)
-        lat, lon = self.area.frame.local2geodetic(pts[:, 0], pts[:, 1])
-        return tuple(
-            Waypoint(float(la), float(lo), p.depth_m, speed, p.control_mode, p.altitude_m, f"P{i}")
-            for i, (la, lo) in enumerate(zip(np.atleast_1d(lat), np.atleast_1d(lon), strict=True))
-        )
+        pts = np.asarray(points_local_m, dtype=float).reshape(-1, 2).tolist()
+        known = self._ll_of
+        keys = [(q[0], q[1]) for q in pts]
+        missing = [k for k in keys if k not in known]
+        if missing:
+            # Point by point, the same floats as all at once; the exploration's points are
+            # sent again at every restart, and pyproj's cost is per call.
+            lat, lon = self.area.frame.local2geodetic(
+                [k[0] for k in missing], [k[1] for k in missing]
+            )
+            if len(known) + len(missing) > LL_OF_KEPT:
+                known.clear()
+            for k, la, lo in zip(missing, lat.tolist(), lon.tolist(), strict=True):
+                known[k] = (la, lo)
+        out = []
+        for i, k in enumerate(keys):
+            la, lo = known[k]
+            out.append(Waypoint(la, lo, p.depth_m, speed, p.control_mode, p.altitude_m, f"P{i}"))
+        return tuple(out)
 
     def _vehicle_state(
         self,

@@ -363,7 +363,7 @@ def summary(result: RunResult) -> dict[str, Any]:
         "score": {**score(result), "patches": patch_scores(result)},
     }
     if result.planner is not None:
-        doc["commands"] = command_figures(result)
+        doc["commands"] = command_figures(result, phases)
     return doc
 
 
@@ -443,14 +443,16 @@ def patch_figures(result: RunResult) -> list[dict[str, Any]]:
 STANDING_STATES = ("IDLE", "READY", "PAUSED", "HOLD", "POSHOLD")
 
 
-def command_figures(result: RunResult) -> dict[str, Any]:
+def command_figures(result: RunResult, phases: Counter[str] | None = None) -> dict[str, Any]:
     """What the commands cost: uploads (all, and steered stretches while going round a
     patch), the circumnavigation time per upload, and the fraction of the mission (from
-    the first record flying a list) the vehicle stood (states in STANDING_STATES)."""
+    the first record flying a list) the vehicle stood (states in STANDING_STATES).
+    ``phases``: the records counted by phase, where the caller has them already."""
     assert result.planner is not None
     stats = result.planner.commander.stats
     steered = sum(1 for _, steer in stats.upload_times if steer)
-    phases = Counter(result.phase)
+    if phases is None:
+        phases = Counter(result.phase)
     tracking = sum(phases[p] for p in ("approach", "circumnavigate", "reverse"))
     period = (result.t[-1] - result.t[0]) / (len(result.t) - 1) if len(result.t) > 1 else 0.0
     tracking_s = tracking * period
