@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import TypeVar
 
 import numpy as np
@@ -192,18 +192,19 @@ class _Sweep:
     @classmethod
     def flying(
         cls, ends: FloatArray, orders: Sequence[Sequence[int]], flips: Sequence[bool]
-    ) -> list[_Sweep]:
+    ) -> _Variants:
         """The sweeps flying the lines ``ends`` ((n, 2, 2): each line's two ends) in each
         of ``orders`` (indices), back and forth, the first reversed where ``flips``:
         what :func:`boustrophedon` makes of them, in one array operation (the lengths
-        the same floats as :meth:`of`'s: each row summed alone)."""
+        the same floats as each row summed alone: numpy sums a row of a C-ordered
+        array the same way whether alone or along an axis)."""
         seg = ends[np.asarray(orders, dtype=int)]  # (V, n, 2, 2)
         n = seg.shape[1]
         forward = (np.arange(n) % 2 == 0)[None, :] != np.asarray(flips, dtype=bool)[:, None]
         pts = np.where(forward[:, :, None, None], seg, seg[:, :, ::-1]).reshape(len(seg), 2 * n, 2)
         pts.setflags(write=False)
         steps = np.hypot(pts[:, 1:, 0] - pts[:, :-1, 0], pts[:, 1:, 1] - pts[:, :-1, 1])
-        return [cls(p, float(row.sum())) for p, row in zip(pts, steps, strict=True)]
+        return _Variants(pts, steps.sum(axis=1))
 
     def coverage(self, area: WorkArea, radius_m: float) -> float:
         """Share (0..1) of ``area`` within ``radius_m`` (m) of the points."""
@@ -213,13 +214,58 @@ class _Sweep:
         return self._coverage[key]
 
 
+class _Variants:
+    """A direction's sweeps (:meth:`_Sweep.flying`), as arrays: the points (V, N, 2, Local
+    m, read-only) and lengths (V, m); each :class:`_Sweep` made when it is first asked
+    for, then kept (with the coverages it has worked out)."""
+
+    def __init__(self, pts: FloatArray, lengths_m: FloatArray) -> None:
+        self.pts = pts
+        self.lengths_m = lengths_m
+        self._made: dict[int, _Sweep] = {}
+
+    def __len__(self) -> int:
+        return len(self.pts)
+
+    def __getitem__(self, k: int) -> _Sweep:
+        sweep = self._made.get(k)
+        if sweep is None:
+            sweep = self._made[k] = _Sweep(self.pts[k], float(self.lengths_m[k]))
+        return sweep
+
+    def __iter__(self) -> Iterator[_Sweep]:
+        return (self[k] for k in range(len(self)))
+
+    def trips_m(self, start_local_m: FloatArray, end_local_m: FloatArray) -> list[float]:
+        """Each sweep's trip (m): start -> its first point, its length, its last -> end
+        (the same floats as worked out sweep by sweep)."""
+        first, last = self.pts[:, 0], self.pts[:, -1]
+        to_first = np.hypot(first[:, 0] - start_local_m[0], first[:, 1] - start_local_m[1])
+        from_last = np.hypot(last[:, 0] - end_local_m[0], last[:, 1] - end_local_m[1])
+        trips: list[float] = (to_first + self.lengths_m + from_last).tolist()
+        return trips
+
+
+@functools.lru_cache(maxsize=64)
+def _orders(n: int, coarse_k: int) -> tuple[list[list[int]], list[bool]]:
+    """The orders (indices) and first-line flips :func:`_sweeps` flies ``n`` lines in."""
+    orders, flips = [], []
+    for order in (list(range(n)), list(range(n))[::-1]):
+        for first in range(max(1, coarse_k)):
+            arranged = coarse_first(order, coarse_k, first)
+            for flip in (False, True):
+                orders.append(arranged)
+                flips.append(flip)
+    return orders, flips
+
+
 @functools.lru_cache(maxsize=64)
 def _sweeps(
     region: Polygon,
     spacing_m: float,
     side_headings_rad: tuple[float, ...],
     coarse_k: int = 1,
-) -> tuple[tuple[_Sweep, ...], ...]:
+) -> tuple[_Variants, ...]:
     """For each direction tried (every degree and along the sides, in heading order, those
     whose lines fit): its lines flown in either order (:func:`coarse_first` with
     ``coarse_k`` > 1, from each of the first k lines), the first either way. What does
@@ -231,14 +277,8 @@ def _sweeps(
     for lines in _lines(region, tuple(sorted(headings)), spacing_m):
         if not lines:
             continue
-        orders, flips = [], []
-        for order in (list(range(len(lines))), list(range(len(lines)))[::-1]):
-            for first in range(max(1, coarse_k)):
-                arranged = coarse_first(order, coarse_k, first)
-                for flip in (False, True):
-                    orders.append(arranged)
-                    flips.append(flip)
-        out.append(tuple(_Sweep.flying(np.asarray(lines), orders, flips)))
+        orders, flips = _orders(len(lines), coarse_k)
+        out.append(_Sweep.flying(np.asarray(lines), orders, flips))
     return tuple(out)
 
 
@@ -267,25 +307,19 @@ def _shortest(
     region: Polygon,
     start_local_m: FloatArray,
     end_local_m: FloatArray,
-    sweeps: tuple[tuple[_Sweep, ...], ...],
+    sweeps: tuple[_Variants, ...],
     cover: tuple[WorkArea, float, float] | None,
 ) -> tuple[float, list[FloatArray]] | None:
     """:func:`shortest_sweep`'s (trip length m, points) among ``sweeps``, or None."""
     candidates: list[tuple[float, _Sweep]] = []
     for variants in sweeps:
-        best: tuple[float, _Sweep] | None = None
-        for sweep in variants:
-            pts = sweep.pts
-            # What the vehicle flies: launch -> first line, the lines, last -> recovery.
-            key = (
-                float(np.hypot(*(pts[0] - start_local_m)))
-                + sweep.length_m
-                + float(np.hypot(*(pts[-1] - end_local_m)))
-            )
-            if best is None or key < best[0] - 1e-9:
-                best = (key, sweep)
-        assert best is not None
-        candidates.append(best)
+        # What the vehicle flies: launch -> first line, the lines, last -> recovery.
+        trips = variants.trips_m(start_local_m, end_local_m)
+        best = 0
+        for k in range(1, len(trips)):
+            if trips[k] < trips[best] - 1e-9:
+                best = k
+        candidates.append((trips[best], variants[best]))
     if not candidates:
         return None
     # The first of the shortest (within 1e-9 m), in heading order.

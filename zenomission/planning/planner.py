@@ -1429,9 +1429,10 @@ class Planner:
         heading = math.atan2(e[1], e[0])
         pts: list[tuple[float, float]] = []
         forward = True
+        reach = gap.buffer(self.params.radius_m)
         for seg in sweep_lines(free, heading, 2 * self.params.radius_m):
             line = LineString(seg)
-            piece = line.intersection(gap.buffer(self.params.radius_m))
+            piece = line.intersection(reach)
             if piece.is_empty or piece.length < 2.0:
                 continue
             # From the first piece of the line to its last: what lies between is flown anyway.
