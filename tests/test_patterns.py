@@ -327,3 +327,9 @@ def test_sweeps_fly_the_lines_as_boustrophedon_does(k: int) -> None:
         for sweep, pts in zip(variants, expected, strict=True):
             assert np.array_equal(sweep.pts, pts)
             assert sweep.length_m == float(np.hypot(*np.diff(pts, axis=0).T).sum())
+        # The trips worked out together are the floats worked out sweep by sweep.
+        start, end = np.array([3.25, -7.5]), np.array([40.125, 12.0])
+        assert variants.trips_m(start, end) == [
+            float(np.hypot(*(s.pts[0] - start))) + s.length_m + float(np.hypot(*(s.pts[-1] - end)))
+            for s in variants
+        ]

@@ -247,16 +247,17 @@ class _Variants:
 
 
 @functools.lru_cache(maxsize=64)
-def _orders(n: int, coarse_k: int) -> tuple[list[list[int]], list[bool]]:
+def _orders(n: int, coarse_k: int) -> tuple[tuple[tuple[int, ...], ...], tuple[bool, ...]]:
     """The orders (indices) and first-line flips :func:`_sweeps` flies ``n`` lines in."""
-    orders, flips = [], []
+    orders: list[tuple[int, ...]] = []
+    flips: list[bool] = []
     for order in (list(range(n)), list(range(n))[::-1]):
         for first in range(max(1, coarse_k)):
-            arranged = coarse_first(order, coarse_k, first)
+            arranged = tuple(coarse_first(order, coarse_k, first))
             for flip in (False, True):
                 orders.append(arranged)
                 flips.append(flip)
-    return orders, flips
+    return tuple(orders), tuple(flips)
 
 
 @functools.lru_cache(maxsize=64)
