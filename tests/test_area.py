@@ -148,7 +148,7 @@ def test_inner_edges_give_the_distance_geos_gives(
     1e-9 m), and negative outside: what lets the guard skip GEOS for points well inside."""
     from shapely.geometry import Point
 
-    from zenomission.planning.guard import depth_m
+    from zenomission.estimate import depth_inside_m as depth_m
 
     area = WorkArea.from_vertices(quad)
     zone = area.inner(clearance_m)

@@ -108,3 +108,34 @@ def test_the_loops_flat_frame_error_at_1km_on_the_lake() -> None:
         for a in np.linspace(-math.pi, math.pi, 73)
     )
     assert 1e-6 < worst < 5e-5  # 0.013 mm: the third-order terms, r^3 / R^2
+
+
+@given(
+    st.floats(-80, 80),
+    st.floats(-180, 180),
+    st.floats(-math.pi, math.pi),
+    st.integers(0, 2**32 - 1),
+)
+@settings(max_examples=60, deadline=None)
+def test_a_few_points_converted_one_by_one_are_the_floats_of_the_array_path(
+    lat0: float, lon0: float, alpha: float, seed: int
+) -> None:
+    """Up to POINTWISE_MAX points go through pyproj's scalar path: bit for bit what the
+    array functions give (the planner's waypoints must not depend on how many it sends)."""
+    from zenomission.geo import POINTWISE_MAX
+
+    rng = np.random.default_rng(seed)
+    frame = LocalFrame((lat0, lon0), alpha, tuple(rng.uniform(-500, 500, 2).tolist()))
+    n = POINTWISE_MAX * 3  # more than POINTWISE_MAX: the array path
+    a, b = rng.uniform(-2000, 2000, n), rng.uniform(-2000, 2000, n)
+    a[:2] = 0.0
+    lat, lon = frame.local2geodetic(a, b)
+    back_a, back_b = frame.geodetic2local(lat, lon)
+    for k in range(0, n, POINTWISE_MAX):
+        few = slice(k, k + POINTWISE_MAX)
+        got_lat, got_lon = frame.local2geodetic(a[few], b[few])
+        assert got_lat.tobytes() == lat[few].tobytes() and got_lon.tobytes() == lon[few].tobytes()
+        got_a, got_b = frame.geodetic2local(lat[few], lon[few])
+        assert got_a.tobytes() == back_a[few].tobytes() and got_b.tobytes() == back_b[few].tobytes()
+    one_lat, one_lon = frame.local2geodetic(float(a[3]), float(b[3]))
+    assert np.shape(one_lat) == () and (float(one_lat), float(one_lon)) == (lat[3], lon[3])

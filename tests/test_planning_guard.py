@@ -472,3 +472,29 @@ def test_a_list_deep_inside_is_not_flown_and_gets_what_a_flight_gives(
     assert got == flown
     deep = _deep_inside(pts, start, area, inset_m + model.wander_bound_m(max(speed, 0.5), 0.1))
     assert not deep or got == (0.0, 0)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.0, 8.0))
+def test_a_line_well_inside_by_its_corners_is_what_geos_says(seed: int, depth_m: float) -> None:
+    """_deep_inside answers from the inner area's sides where every corner of the line is
+    well inside (a convex zone holds the legs between them), and asks GEOS otherwise: the
+    same answer as GEOS's for lines anywhere, across the border too."""
+    import shapely
+
+    from zenomission.estimate import _deep_inside
+
+    small = load_params(ROOT / "tests/data/small/small.yaml").params
+    assert small is not None
+    area = small.area
+    rng = np.random.default_rng(seed)
+    x0, y0, x1, y1 = area.polygon.bounds
+    c, half = np.array([x0 + x1, y0 + y1]) / 2, np.array([x1 - x0, y1 - y0]) / 2
+    spread = half * rng.uniform(0.2, 1.3)
+    start, *pts = [
+        (float(a), float(b))
+        for a, b in c + spread * rng.uniform(-1, 1, (int(rng.integers(2, 7)), 2))
+    ]
+    zone = area.inner(depth_m)
+    geos = (not zone.is_empty) and bool(zone.contains(shapely.LineString([start, *pts])))
+    assert _deep_inside(pts, start, area, depth_m) == geos

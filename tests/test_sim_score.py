@@ -97,3 +97,28 @@ def test_the_deepest_point_in_a_drifting_patch_is_measured_as_over_the_whole_are
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(score, "WINDOW_MARGIN_M", margin_m)
         assert score._deepest_at(drifting, level, t_s, pts) == expect
+
+
+def test_one_lawnmower_for_missions_told_another_lag_and_current() -> None:
+    """The bench tells each mission's planner its scenario's lag and current: the lawnmower
+    compared with does not depend on them, so it is remembered across them, and what is
+    remembered is what working it out afresh for those parameters gives."""
+    import dataclasses
+
+    params = load_params(str(DATA / "small.yaml")).params
+    assert params is not None
+    start = params.recovery_ll_deg
+    told = [
+        dataclasses.replace(params, sensor_lag_s=lag, max_current_mps=current)
+        for lag, current in ((0.0, 0.0), (2.0, 0.0), (0.0, 0.15), (1.5, 0.1))
+    ]
+    score.lawnmower_estimate_s.cache_clear()
+    got = [score.lawnmower_estimate_s(score._lawnmower_key(p), start) for p in told]
+    info = score.lawnmower_estimate_s.cache_info()
+    assert (info.misses, info.hits) == (1, 3)
+    fresh = [score.lawnmower_estimate_s.__wrapped__(p, start) for p in told]
+    assert got == fresh and got[0] is not None and got[0] > 0
+    # The navigation uncertainty changes the lawnmower (its lines keep further in): not
+    # remembered across.
+    wider = dataclasses.replace(params, nav_uncertainty_m=params.nav_uncertainty_m + 3.0)
+    assert score.lawnmower_estimate_s(score._lawnmower_key(wider), start) != got[0]

@@ -21,6 +21,15 @@ from zenomission.params import Params
 from zenomission.sim.vehicle import State, Vehicle, VehicleModel
 
 STEP_S: Final = 0.1
+#: :func:`depth_inside_m` (m) by which a point counts as inside without asking GEOS (far
+#: more than the two computations' rounding, 1e-13 m at a work area's size).
+DEPTH_SLACK_M: Final = 1e-6
+
+
+def depth_inside_m(edges: Sequence[tuple[float, float, float]], a_m: float, b_m: float) -> float:
+    """How far (m) Local (a, b) lies inside the convex polygon bounded by ``edges``
+    (:meth:`WorkArea.inner_edges`): its distance to the border, negative outside."""
+    return min(na * a_m + nb * b_m - c for na, nb, c in edges)
 
 
 def estimate_duration_s(
@@ -125,6 +134,14 @@ def _deep_inside(
 ) -> bool:
     """Whether the line from ``start_local_m`` through ``points_local_m`` (Local m) keeps
     ``depth_m`` (m) inside ``area``'s border all along."""
+    edges = area.inner_edges(depth_m)
+    if edges:
+        corners = [(float(start_local_m[0]), float(start_local_m[1]))]
+        corners.extend((float(a), float(b)) for a, b in points_local_m)
+        if all(depth_inside_m(edges, a, b) > DEPTH_SLACK_M for a, b in corners):
+            # Every corner well inside the convex zone, so is every leg between them:
+            # what GEOS would say, without asking it.
+            return True
     zone = area.inner(depth_m)
     if zone.is_empty:
         return False

@@ -150,8 +150,21 @@ class LocalFrame:
         self, lat_deg: ArrayLike, lon_deg: ArrayLike
     ) -> tuple[FloatArray, FloatArray]:
         """Geodetic lat, lon (deg, on the ellipsoid) -> Local a, b (m)."""
+        few = _few_points(lat_deg, lon_deg)
+        if few is not None:
+            shape, lats, lons = few
+            out = [self._geodetic2local_point(la, lo) for la, lo in zip(lats, lons, strict=True)]
+            return _columns(out, shape)
         n, e, _ = geodetic2ned(lat_deg, lon_deg, 0.0, *self.origin_ll_deg)
         return self.ned2local(n, e)
+
+    def _geodetic2local_point(self, lat_deg: float, lon_deg: float) -> tuple[float, float]:
+        """:meth:`geodetic2local` of one point (deg -> m), in floats: the same operations
+        in the same order, so the same bits."""
+        east, north, _ = _topocentric(*self.origin_ll_deg, 0.0).transform(lat_deg, lon_deg, 0.0)
+        c, s = math.cos(self.alpha_rad), math.sin(self.alpha_rad)
+        off_a, off_b = self.offset_local_m
+        return c * north + s * east - off_a, -s * north + c * east - off_b
 
     def local2geodetic(self, a_m: ArrayLike, b_m: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Local a, b (m) -> geodetic lat, lon (deg), on the ellipsoid surface.
@@ -160,6 +173,11 @@ class LocalFrame:
         the point kept on the local tangent plane's vertical through it; the round trip
         geodetic -> Local -> geodetic is exact to well under 1 mm within 1 km.
         """
+        few = _few_points(a_m, b_m)
+        if few is not None:
+            shape, aa, bb = few
+            out = [self._local2geodetic_point(a, b) for a, b in zip(aa, bb, strict=True)]
+            return _columns(out, shape)
         n, e = self.local2ned(a_m, b_m)
         # A point on the ellipsoid at (n, e) sits slightly below the tangent plane: find
         # its down coordinate so that the inverse lands on h = 0 (one fixed-point step
@@ -170,6 +188,49 @@ class LocalFrame:
             d = d + h
         lat, lon, _ = ned2geodetic(n, e, d, *self.origin_ll_deg)
         return lat, lon
+
+    def _local2geodetic_point(self, a_m: float, b_m: float) -> tuple[float, float]:
+        """:meth:`local2geodetic` of one point (m -> deg), in floats: the same operations
+        in the same order as the array functions, so the same bits."""
+        c, s = math.cos(self.alpha_rad), math.sin(self.alpha_rad)
+        a = a_m + self.offset_local_m[0]
+        b = b_m + self.offset_local_m[1]
+        n, e = c * a - s * b, s * a + c * b
+        transformer = _topocentric(*self.origin_ll_deg, 0.0)
+        inverse = TransformDirection.INVERSE
+        d = 0.0
+        for _ in range(2):
+            _, _, h = transformer.transform(e, n, -d, direction=inverse)
+            d = d + h
+        lat, lon, _ = transformer.transform(e, n, -d, direction=inverse)
+        return lat, (lon + 180.0) % 360.0 - 180.0
+
+
+#: Up to this many points the frame conversions go point by point, through pyproj's
+#: scalar path (about 2.5 us a call, against about 28 us for a call on arrays, most of it
+#: the wrapper's): the same floats, for the planner's few waypoints at a time.
+POINTWISE_MAX: Final = 8
+
+
+def _few_points(
+    x: ArrayLike, y: ArrayLike
+) -> tuple[tuple[int, ...], list[float], list[float]] | None:
+    """(shape, x values, y values) as floats for two inputs of one shape with at most
+    POINTWISE_MAX elements, else None (for the array functions)."""
+    xa = np.asarray(x, dtype=float)
+    ya = np.asarray(y, dtype=float)
+    if xa.shape != ya.shape or xa.size > POINTWISE_MAX:
+        return None
+    return xa.shape, xa.ravel().tolist(), ya.ravel().tolist()
+
+
+def _columns(
+    pairs: list[tuple[float, float]], shape: tuple[int, ...]
+) -> tuple[FloatArray, FloatArray]:
+    """Pairs of floats -> two arrays of ``shape`` (0-d for one point given as scalars)."""
+    first = np.array([p[0] for p in pairs], dtype=float).reshape(shape)
+    second = np.array([p[1] for p in pairs], dtype=float).reshape(shape)
+    return first, second
 
 
 def distance_m(a_ll_deg: tuple[float, float], b_ll_deg: tuple[float, float]) -> float:

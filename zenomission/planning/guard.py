@@ -38,7 +38,13 @@ import numpy as np
 from shapely.geometry import Point
 
 from zenomission.area import WorkArea
-from zenomission.estimate import STEP_S, VehicleModel, excursion_leg_m
+from zenomission.estimate import (
+    DEPTH_SLACK_M,
+    STEP_S,
+    VehicleModel,
+    depth_inside_m,
+    excursion_leg_m,
+)
 from zenomission.mission import Waypoint
 from zenomission.planning.command import Commander, Wrapped
 from zenomission.route import into
@@ -68,19 +74,9 @@ BACK_IN_M: Final = 0.5
 UNKNOWN_CURRENT_HORIZON_S: Final = 120.0
 UNKNOWN_CURRENT_DIRECTIONS: Final = 8
 
-#: :func:`depth_m` (m) beyond TOLERANCE_M by which a point counts as inside without GEOS
-#: (far more than the two computations' rounding, 1e-13 m at a work area's size).
-DEPTH_SLACK_M: Final = 1e-6
-
 #: The vehicle's state for the model: (position Local m, heading rad from the a axis
 #: towards b, speed m/s, the water's velocity Local m/s).
 VehicleState = tuple[tuple[float, float], float, float, tuple[float, float]]
-
-
-def depth_m(edges: Sequence[tuple[float, float, float]], a_m: float, b_m: float) -> float:
-    """How far (m) Local (a, b) lies inside the convex polygon bounded by ``edges``
-    (:meth:`WorkArea.inner_edges`): its distance to the border, negative outside."""
-    return min(na * a_m + nb * b_m - c for na, nb, c in edges)
 
 
 def clamp_into_area(
@@ -96,7 +92,7 @@ def clamp_into_area(
     for i, (wp, local) in enumerate(
         zip(waypoints, area.to_local_many([w.ll for w in waypoints]), strict=True)
     ):
-        if edges and depth_m(edges, local[0], local[1]) > TOLERANCE_M + DEPTH_SLACK_M:
+        if edges and depth_inside_m(edges, local[0], local[1]) > TOLERANCE_M + DEPTH_SLACK_M:
             out.append(wp)  # well inside: what GEOS would say, without asking it
             continue
         p = np.array(local)
@@ -181,7 +177,9 @@ class Guard(Wrapped):
             return waypoints
         pos = state[0]
         edges = self.area.inner_edges(0.0)
-        well_inside = bool(edges) and depth_m(edges, pos[0], pos[1]) > TOLERANCE_M + DEPTH_SLACK_M
+        well_inside = (
+            bool(edges) and depth_inside_m(edges, pos[0], pos[1]) > TOLERANCE_M + DEPTH_SLACK_M
+        )
         inside_m = 0.0 if well_inside else self.area.distance_to_border_m(*pos)
         if well_inside or inside_m > TOLERANCE_M:
             self.been_inside = True

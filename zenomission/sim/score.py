@@ -10,6 +10,7 @@ the shore). Geometry is in NED metres, x = east, y = north.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from collections import Counter
@@ -398,7 +399,7 @@ def exploration_figures(result: RunResult) -> dict[str, Any]:
     if result.t:
         frame = params.area.frame
         lat, lon = frame.local2geodetic(*frame.ned2local(result.n[0], result.e[0]))
-        lawnmower_s = lawnmower_estimate_s(params, (float(lat), float(lon)))
+        lawnmower_s = lawnmower_estimate_s(_lawnmower_key(params), (float(lat), float(lon)))
     explore_s = round(float(exploring.sum()) * period, 1)
     return {
         "duration_s": explore_s,
@@ -406,6 +407,15 @@ def exploration_figures(result: RunResult) -> dict[str, Any]:
         "lawnmower_estimate_s": lawnmower_s,
         "over_lawnmower": round(explore_s / lawnmower_s, 3) if lawnmower_s else None,
     }
+
+
+def _lawnmower_key(params: Params) -> Params:
+    """``params`` with what the bench tells each mission's planner and a lawnmower does not
+    depend on (the sensor's lag, the strongest current: :func:`zenomission.bench.runner.told`)
+    set to their defaults: the same lawnmower, remembered once for all of an area's
+    missions with the same launch point and navigation uncertainty, not once per mission
+    (it was a fifth of a bench's CPU)."""
+    return dataclasses.replace(params, sensor_lag_s=0.0, max_current_mps=0.0)
 
 
 @functools.lru_cache(maxsize=64)
