@@ -381,9 +381,12 @@ class RobustTracker:
                 (float(a), float(bb), float(arr[sel, 1].mean()), float(run[sel].mean()))
             )
 
-    def _law(self, planner: Planner) -> tuple[float, float, float]:
-        """The reading now, its rate (percent, percent/s) and the law's turn rate (rad/s)."""
-        c, c_dot = self._estimate(planner)
+    def _law(
+        self, planner: Planner, estimate: tuple[float, float] | None = None
+    ) -> tuple[float, float, float]:
+        """The reading now, its rate (percent, percent/s) and the law's turn rate (rad/s);
+        ``estimate``: what :meth:`_estimate` gives now, where the caller has it already."""
+        c, c_dot = self._estimate(planner) if estimate is None else estimate
         omega = sliding_turn_rate(
             c,
             c_dot,
@@ -899,7 +902,8 @@ class RobustTracker:
             self.travelled_m += planner.speed_mps * (planner.t_s - self.last_t)
         self.last_yaw, self.last_t = yaw, planner.t_s
         self.history.append(pos)
-        c, _ = self._estimate(planner)
+        estimate = self._estimate(planner)
+        c = estimate[0]
         level = self._level(planner)
         slow = 0.3 * planner.params.contour_speed_mps
         moving = planner.nav is not None and planner.nav.speed_mps > slow
@@ -931,7 +935,7 @@ class RobustTracker:
                 return Lost(f"readings below {0.5 * level:.0f} % for {self.lost_s:.0f} s")
         else:
             self.low_since = None
-        law = self._law(planner)
+        law = self._law(planner, estimate)  # nothing the estimate reads has changed since
         self.omegas = [*self.omegas[-3:], law[2]]
         if not self._replace_due(planner, law):
             return None
