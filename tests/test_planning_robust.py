@@ -754,4 +754,4 @@ def test_trackers_compare_and_print_whatever_their_loop() -> None:
     assert a == b
     a._loop_record((1.0, 2.0), 50.0)
     assert a != b and "loop_cols" not in repr(a)
-    assert a.loop_cols[0].tolist() == [1.0, 2.0, 0.0, 0.0]
+    assert a.loop_cols[0].tolist() == [1.0, 2.0, 0.0, 0.0, 1.0]  # open: it may close the loop

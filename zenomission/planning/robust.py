@@ -270,16 +270,16 @@ class RobustTracker:
     history: list[tuple[float, float]] = field(default_factory=list)
     #: (position, turned so far rad, travelled so far m) while circumnavigating.
     loop: list[tuple[tuple[float, float], float, float]] = field(default_factory=list)
-    #: The estimated reading (percent) at each point of ``loop``, and whether the point may
-    #: close the loop (not if it lies on a spin, see _loop_closed).
+    #: The estimated reading (percent) at each point of ``loop``.
     loop_c: list[float] = field(default_factory=list)
-    loop_open: list[bool] = field(default_factory=list)
-    #: ``loop`` as columns (a m, b m, turned rad, travelled m) in its first len(loop) rows,
-    #: grown with it (see _loop_record): _loop_closed reads the whole loop at every
-    #: evaluation, and converting the list each time grew with the square of its length.
+    #: ``loop`` as columns (a m, b m, turned rad, travelled m, open) in its first len(loop)
+    #: rows, grown with it (see _loop_record): _loop_closed reads the whole loop at every
+    #: evaluation, and converting lists each time grew with the square of its length.
+    #: ``open`` is 1.0 where the point may close the loop, 0.0 where it lies on a spin
+    #: or on track flown again (see _loop_closed).
     #: (Out of equality and repr: an array has no truth value, and it repeats ``loop``.)
     loop_cols: np.ndarray = field(
-        default_factory=lambda: np.empty((0, 4)), compare=False, repr=False
+        default_factory=lambda: np.empty((0, 5)), compare=False, repr=False
     )
     #: A sub-loop whose readings were at least this fraction of the level for less than
     #: on_level_share of its length went round nothing (a spin, see _loop_closed).
@@ -333,8 +333,7 @@ class RobustTracker:
         self.history = []
         self.loop = []
         self.loop_c = []
-        self.loop_open = []
-        self.loop_cols = np.empty((0, 4))
+        self.loop_cols = np.empty((0, 5))
         self.plan_pts = None
         self.plan_k = 0
         self.law_next = False
@@ -444,7 +443,7 @@ class RobustTracker:
                         # round the patch closes on it.
                         for k, (_, _, run) in enumerate(self.loop):
                             if run >= back[2]:
-                                self.loop_open[k] = False
+                                self.loop_cols[k, 4] = 0.0
                     return self._planned(planner, pts, 0.0, True, phase)
         if self.start is None:
             up = self._uphill(planner, c, inner)
@@ -946,13 +945,12 @@ class RobustTracker:
         ``c`` (percent), to the loop round the patch."""
         n = len(self.loop)
         if n >= len(self.loop_cols):
-            grown = np.empty((max(64, 2 * n), 4))
+            grown = np.empty((max(64, 2 * n), 5))
             grown[:n] = self.loop_cols[:n]
             self.loop_cols = grown
-        self.loop_cols[n] = (pos[0], pos[1], self.turned_rad, self.travelled_m)
+        self.loop_cols[n] = (pos[0], pos[1], self.turned_rad, self.travelled_m, 1.0)
         self.loop.append((pos, self.turned_rad, self.travelled_m))
         self.loop_c.append(c)
-        self.loop_open.append(True)
 
     def _loop_closed(self, pos: tuple[float, float], level: float, planner: Planner) -> bool:
         """True if ``pos`` is back within close_m of the track flown at least a full turn
@@ -978,7 +976,7 @@ class RobustTracker:
         # vertex_9 "closed" there, the patch on the other side never gone round, and its
         # estimate fell on the wrong side of the track). Only a loop flown since counts.
         since = np.arange(n) >= (self.border_at_index if self.border_hits else 0)
-        matches = np.flatnonzero(near & full & far & since & np.array(self.loop_open))
+        matches = np.flatnonzero(near & full & far & since & (cols[:, 4] > 0.0))
         if not len(matches):
             return False
         j = int(matches[-1])  # the tightest loop
@@ -986,8 +984,7 @@ class RobustTracker:
         if np.mean(readings >= self.spin_fraction * level) >= self.on_level_share:
             return True
         self.turned_rad -= math.copysign(2 * math.pi, self.turned_rad - turned[j])
-        for k in range(j, len(self.loop_open)):
-            self.loop_open[k] = False
+        self.loop_cols[j:n, 4] = 0.0
         planner.event("a spin off the level: its turn is not counted round the patch")
         return False
 
