@@ -32,6 +32,15 @@ def depth_inside_m(edges: Sequence[tuple[float, float, float]], a_m: float, b_m:
     return min(na * a_m + nb * b_m - c for na, nb, c in edges)
 
 
+def well_inside(
+    edges: Sequence[tuple[float, float, float]], a_m: float, b_m: float, margin_m: float = 0.0
+) -> bool:
+    """Whether Local (a, b) (m) lies more than ``margin_m`` (m) inside the convex polygon
+    bounded by ``edges``, by more than DEPTH_SLACK_M: what GEOS would say, without asking
+    it (False where it may not be, or there are no edges: then ask GEOS)."""
+    return bool(edges) and depth_inside_m(edges, a_m, b_m) > margin_m + DEPTH_SLACK_M
+
+
 def estimate_duration_s(
     mission: Mission, model: VehicleModel | None = None, max_s: float = 24 * 3600.0
 ) -> float:
@@ -138,7 +147,7 @@ def _deep_inside(
     if edges:
         corners = [(float(start_local_m[0]), float(start_local_m[1]))]
         corners.extend((float(a), float(b)) for a, b in points_local_m)
-        if all(depth_inside_m(edges, a, b) > DEPTH_SLACK_M for a, b in corners):
+        if all(well_inside(edges, a, b) for a, b in corners):
             # Every corner well inside the convex zone, so is every leg between them:
             # what GEOS would say, without asking it.
             return True

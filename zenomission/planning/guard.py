@@ -38,13 +38,7 @@ import numpy as np
 from shapely.geometry import Point
 
 from zenomission.area import WorkArea
-from zenomission.estimate import (
-    DEPTH_SLACK_M,
-    STEP_S,
-    VehicleModel,
-    depth_inside_m,
-    excursion_leg_m,
-)
+from zenomission.estimate import STEP_S, VehicleModel, excursion_leg_m, well_inside
 from zenomission.mission import Waypoint
 from zenomission.planning.command import Commander, Wrapped
 from zenomission.route import into
@@ -92,7 +86,7 @@ def clamp_into_area(
     for i, (wp, local) in enumerate(
         zip(waypoints, area.to_local_many([w.ll for w in waypoints]), strict=True)
     ):
-        if edges and depth_inside_m(edges, local[0], local[1]) > TOLERANCE_M + DEPTH_SLACK_M:
+        if well_inside(edges, local[0], local[1], TOLERANCE_M):
             out.append(wp)  # well inside: what GEOS would say, without asking it
             continue
         p = np.array(local)
@@ -177,11 +171,9 @@ class Guard(Wrapped):
             return waypoints
         pos = state[0]
         edges = self.area.inner_edges(0.0)
-        well_inside = (
-            bool(edges) and depth_inside_m(edges, pos[0], pos[1]) > TOLERANCE_M + DEPTH_SLACK_M
-        )
-        inside_m = 0.0 if well_inside else self.area.distance_to_border_m(*pos)
-        if well_inside or inside_m > TOLERANCE_M:
+        deep = well_inside(edges, pos[0], pos[1], TOLERANCE_M)
+        inside_m = 0.0 if deep else self.area.distance_to_border_m(*pos)
+        if deep or inside_m > TOLERANCE_M:
             self.been_inside = True
             return waypoints
         # On the border too: each list it reaches where it stands creeps it a little further
