@@ -104,6 +104,9 @@ def test_workers_with_other_blas_kernels_are_named(suite: Path, local: Path, clu
     assert notes == []
     ours = os.environ.get("OPENBLAS_CORETYPE")
     with distributed.Client(cluster, set_as_default=False) as client:
+        # Both workers, the one a test before killed back too (its nanny starts it again):
+        # else the setting below reaches one only.
+        client.wait_for_workers(2, timeout=60)
         # Lambdas: cloudpickle sends them by value, and they reach the worker's os.environ.
         client.run(lambda: os.environ.update(OPENBLAS_CORETYPE="Zen"))
         try:
