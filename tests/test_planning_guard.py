@@ -443,6 +443,26 @@ def test_the_guard_allows_for_a_current_not_yet_measured(tmp_path: Path) -> None
     assert doc["score"]["time_outside_area_s"] == 0.0, doc["score"]
 
 
+def _random_line(
+    seed: int, spread: float | None, below: int
+) -> tuple[WorkArea, np.random.Generator, tuple[float, float], list[tuple[float, float]]]:
+    """The small test area, the generator drawn from, and a random line in Local m (a start
+    and 1 to ``below`` - 2 points) round the area's centre, within ``spread`` of its
+    half-size (drawn from 0.2..1.3 when None): inside, near the border, or across it."""
+    small = load_params(ROOT / "tests/data/small/small.yaml").params
+    assert small is not None
+    area = small.area
+    rng = np.random.default_rng(seed)
+    x0, y0, x1, y1 = area.polygon.bounds
+    c, half = np.array([x0 + x1, y0 + y1]) / 2, np.array([x1 - x0, y1 - y0]) / 2
+    scale = half * (rng.uniform(0.2, 1.3) if spread is None else spread)
+    start, *pts = [
+        (float(a), float(b))
+        for a, b in c + scale * rng.uniform(-1, 1, (int(rng.integers(2, below)), 2))
+    ]
+    return area, rng, start, pts
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.integers(0, 2**32 - 1), st.floats(0.0, 3.0))
 def test_a_list_deep_inside_is_not_flown_and_gets_what_a_flight_gives(
@@ -453,17 +473,8 @@ def test_a_list_deep_inside_is_not_flown_and_gets_what_a_flight_gives(
     from zenomission.estimate import _deep_inside, _excursion_m, excursion_leg_m
     from zenomission.sim.vehicle import VehicleModel
 
-    small = load_params(ROOT / "tests/data/small/small.yaml").params
-    assert small is not None
-    area = small.area
-    rng = np.random.default_rng(seed)
-    x0, y0, x1, y1 = area.polygon.bounds
-    c, half = np.array([x0 + x1, y0 + y1]) / 2, np.array([x1 - x0, y1 - y0]) / 2
-    spread = half * (0.3 if seed % 2 else 1.0)  # every other list in the middle: deep inside
-    start, *pts = [
-        (float(a), float(b))
-        for a, b in c + spread * rng.uniform(-1, 1, (int(rng.integers(2, 6)), 2))
-    ]
+    # Every other list in the middle: deep inside.
+    area, rng, start, pts = _random_line(seed, 0.3 if seed % 2 else 1.0, 6)
     yaw, speed, model = float(rng.uniform(-3, 3)), float(rng.uniform(0, 0.6)), VehicleModel()
     got = excursion_leg_m(pts, start, yaw, area, 0.5, model, start_speed_mps=speed, inset_m=inset_m)
     flown = _excursion_m(
@@ -484,17 +495,7 @@ def test_a_line_well_inside_by_its_corners_is_what_geos_says(seed: int, depth_m:
 
     from zenomission.estimate import _deep_inside
 
-    small = load_params(ROOT / "tests/data/small/small.yaml").params
-    assert small is not None
-    area = small.area
-    rng = np.random.default_rng(seed)
-    x0, y0, x1, y1 = area.polygon.bounds
-    c, half = np.array([x0 + x1, y0 + y1]) / 2, np.array([x1 - x0, y1 - y0]) / 2
-    spread = half * rng.uniform(0.2, 1.3)
-    start, *pts = [
-        (float(a), float(b))
-        for a, b in c + spread * rng.uniform(-1, 1, (int(rng.integers(2, 7)), 2))
-    ]
+    area, _, start, pts = _random_line(seed, None, 7)
     zone = area.inner(depth_m)
     geos = (not zone.is_empty) and bool(zone.contains(shapely.LineString([start, *pts])))
     assert _deep_inside(pts, start, area, depth_m) == geos
