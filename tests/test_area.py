@@ -182,3 +182,19 @@ def test_to_local_many_is_to_local_one_by_one(
     assert area.to_local_many(lls[: len(lls) // 2]) == single[: len(lls) // 2]
     assert area.to_local_many(lls) == single  # half of them remembered by now
     assert area.to_local_many([]) == []
+
+
+def test_to_local_many_keeps_every_point_asked_for_when_its_memory_is_full() -> None:
+    """A memory about to overflow is emptied: the points asked for that it held before
+    must be converted again with the new ones (they were lost, a KeyError)."""
+    from zenomission.area import _LOCAL_OF_SIZE
+
+    area = WorkArea.from_vertices(LAKE)
+    lo, hi = area.vertices_local_m.min(axis=0), area.vertices_local_m.max(axis=0)
+    old, new = (area.to_geodetic(lo + (hi - lo) * np.array(f)) for f in ((0.3, 0.4), (0.6, 0.5)))
+    want = [tuple(WorkArea.from_vertices(LAKE).to_local(ll).tolist()) for ll in (old, new)]
+    area.to_local_many([old])
+    for k in range(_LOCAL_OF_SIZE - 1):  # full up to the last entry
+        area._local_of[(-1.0, float(k))] = (0.0, 0.0)
+    assert area.to_local_many([old, new]) == want
+    assert len(area._local_of) == 2

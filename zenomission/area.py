@@ -16,7 +16,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Point, Polygon
 
-from zenomission.geo import FloatArray, LocalFrame, geodetic2ned
+from zenomission.geo import FloatArray, LocalFrame, geodetic2ned, remember_converted
 
 LatLon = tuple[float, float]
 
@@ -203,15 +203,8 @@ class WorkArea:
         """:meth:`to_local` of each (lat, lon) deg, as (a, b) m tuples: those not yet
         remembered converted in one call to pyproj (the same floats as one by one)."""
         keys = [(float(p[0]), float(p[1])) for p in points_ll_deg]
-        known = self._local_of
-        missing = [k for k in keys if k not in known]
-        if missing:
-            a, b = self.frame.geodetic2local([k[0] for k in missing], [k[1] for k in missing])
-            if len(known) + len(missing) > _LOCAL_OF_SIZE:
-                known.clear()
-            for k, a_m, b_m in zip(missing, a.tolist(), b.tolist(), strict=True):
-                known[k] = (a_m, b_m)
-        return [known[k] for k in keys]
+        remember_converted(self._local_of, keys, self.frame.geodetic2local, _LOCAL_OF_SIZE)
+        return [self._local_of[k] for k in keys]
 
     def inner_edges(self, clearance_m: float) -> tuple[tuple[float, float, float], ...]:
         """The lines bounding :meth:`inner` (``clearance_m`` m) as (n_a, n_b, c): unit

@@ -17,6 +17,7 @@ The report's flat-earth :func:`ll2ne` is kept for comparison only.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Final, TypeAlias
@@ -231,6 +232,28 @@ def _columns(
     first = np.array([p[0] for p in pairs], dtype=float).reshape(shape)
     second = np.array([p[1] for p in pairs], dtype=float).reshape(shape)
     return first, second
+
+
+def remember_converted(
+    known: dict[tuple[float, float], tuple[float, float]],
+    keys: Sequence[tuple[float, float]],
+    convert: Callable[[list[float], list[float]], tuple[FloatArray, FloatArray]],
+    limit: int,
+) -> None:
+    """Put into ``known`` each of ``keys`` (pairs of floats) it lacks, converted by
+    ``convert`` (the first coordinates and the second ones -> two arrays) in one call:
+    elementwise, the same floats as one by one, at one call's cost. Where that would
+    grow ``known`` past ``limit`` entries it is emptied and all of ``keys`` converted,
+    so that every one of them is in it afterwards."""
+    missing = [k for k in keys if k not in known]
+    if not missing:
+        return
+    if len(known) + len(missing) > limit:
+        known.clear()
+        missing = list(dict.fromkeys(keys))
+    first, second = convert([k[0] for k in missing], [k[1] for k in missing])
+    for k, x, y in zip(missing, first.tolist(), second.tolist(), strict=True):
+        known[k] = (x, y)
 
 
 def distance_m(a_ll_deg: tuple[float, float], b_ll_deg: tuple[float, float]) -> float:

@@ -32,7 +32,7 @@ from shapely.geometry.base import BaseGeometry
 from shapely.ops import unary_union
 
 from zenomission.estimate import excursion_leg_m, vehicle_model
-from zenomission.geo import FastFrame, FloatArray
+from zenomission.geo import FastFrame, FloatArray, remember_converted
 from zenomission.mission import Waypoint
 from zenomission.nav import NavStatus
 from zenomission.params import Params
@@ -438,17 +438,8 @@ class Planner:
         pts = np.asarray(points_local_m, dtype=float).reshape(-1, 2).tolist()
         known = self._ll_of
         keys = [(q[0], q[1]) for q in pts]
-        missing = [k for k in keys if k not in known]
-        if missing:
-            # Point by point, the same floats as all at once; the exploration's points are
-            # sent again at every restart, and pyproj's cost is per call.
-            lat, lon = self.area.frame.local2geodetic(
-                [k[0] for k in missing], [k[1] for k in missing]
-            )
-            if len(known) + len(missing) > LL_OF_KEPT:
-                known.clear()
-            for k, la, lo in zip(missing, lat.tolist(), lon.tolist(), strict=True):
-                known[k] = (la, lo)
+        # The exploration's points are sent again at every restart: remembered.
+        remember_converted(known, keys, self.area.frame.local2geodetic, LL_OF_KEPT)
         out = []
         for i, k in enumerate(keys):
             la, lo = known[k]
